@@ -1,0 +1,393 @@
+// `normalkit normals IN -o OUT`: read a mesh, compute normals, write it back with them.
+//
+// By default the normals are vertex normals (normals.hpp). With a sharp-feature option
+// (--crease, --smoothing-groups, --sharp-edges, --weighted-normal) they are corner normals
+// (corners.hpp), and the mesh is written with its vertices split where their corners' normals
+// differ (split.hpp), so that any viewer shows the sharp edges: faces keep their input order and
+// corner order. Before the normals, --weld-tolerance welds the mesh (weld.hpp) and --orient
+// repairs its winding (orient.hpp); --orient is the only option that changes faces.
+//
+// Everything the input held survives into OUT as far as OUT's format can store it; the normals
+// replace any the input had. Output is written to a temporary file and renamed into place.
+// Usage errors (bad flags, a malformed --weighted-normal) exit 1 while parsing; input errors,
+// a malformed --sharp-edges file among them, are nk::Error and exit 2.
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string_view>
+#include <vector>
+
+#include <fmt/format.h>
+#include <tbb/global_control.h>
+
+#include "commands.hpp"
+#include "normalkit/corners.hpp"
+#include "normalkit/error.hpp"
+#include "normalkit/io.hpp"
+#include "normalkit/normals.hpp"
+#include "normalkit/orient.hpp"
+#include "normalkit/split.hpp"
+#include "normalkit/weld.hpp"
+#include "progress.hpp"
+
+namespace nk::cli {
+namespace {
+
+struct NormalsArguments {
+  std::string input;
+  std::string output;
+  std::string weighting = "angle";
+  bool weld = false;
+  int threads = 0;
+  bool strict = false;
+  bool stats = false;
+  // Sharp features and repairs; the optionals are empty when the flag is not given.
+  std::optional<float> crease_degrees;
+  bool smoothing_groups = false;
+  std::string sharp_edges_file;
+  std::optional<double> weld_tolerance;
+  bool orient = false;
+  std::string weighted_normal;  // the spec as given; empty: not given
+
+  bool sharp_mode() const {
+    return crease_degrees || smoothing_groups || !sharp_edges_file.empty() || !weighted_normal.empty();
+  }
+};
+
+// --- --weighted-normal mode=...,weight=N,threshold=X,keep-sharp ------------------------------
+
+// Throws std::invalid_argument naming the bad item; CLI11 turns it into a usage error.
+WeightedNormalOptions parse_weighted_normal(const std::string& spec) {
+  WeightedNormalOptions options;
+  std::vector<std::string> seen;
+  std::size_t begin = 0;
+  while (begin <= spec.size()) {
+    const std::size_t end = std::min(spec.find(',', begin), spec.size());
+    const std::string item = spec.substr(begin, end - begin);
+    begin = end + 1;
+    const std::size_t equals = item.find('=');
+    const std::string key = item.substr(0, equals), value = equals == std::string::npos ? "" : item.substr(equals + 1);
+    if (key.empty()) throw std::invalid_argument("empty item in '" + spec + "'");
+    if (std::find(seen.begin(), seen.end(), key) != seen.end()) throw std::invalid_argument(key + " given twice");
+    seen.push_back(key);
+    const bool has_value = equals != std::string::npos;
+    if (key == "keep-sharp" && !has_value) {
+      options.keep_sharp = true;
+    } else if (key == "mode" && has_value) {
+      if (value == "face-area") options.mode = WeightedNormalMode::FaceArea;
+      else if (value == "corner-angle") options.mode = WeightedNormalMode::CornerAngle;
+      else if (value == "face-area-angle") options.mode = WeightedNormalMode::FaceAreaAndAngle;
+      else throw std::invalid_argument("mode must be face-area, corner-angle or face-area-angle, not '" + value + "'");
+    } else if (key == "weight" && has_value) {
+      int weight = 0;
+      const auto [rest, error] = std::from_chars(value.data(), value.data() + value.size(), weight);
+      if (error != std::errc() || rest != value.data() + value.size() || weight < 1 || weight > 100)
+        throw std::invalid_argument("weight must be an integer in 1..100, not '" + value + "'");
+      options.weight = weight;
+    } else if (key == "threshold" && has_value) {
+      float threshold = 0;
+      const auto [rest, error] = std::from_chars(value.data(), value.data() + value.size(), threshold);
+      if (error != std::errc() || rest != value.data() + value.size() || !(threshold >= 0) || !std::isfinite(threshold))
+        throw std::invalid_argument("threshold must be a number >= 0, not '" + value + "'");
+      options.threshold = threshold;
+    } else {
+      throw std::invalid_argument("unknown item '" + item +
+                                  "' (expected mode=face-area|corner-angle|face-area-angle, weight=N, threshold=X, keep-sharp)");
+    }
+  }
+  return options;
+}
+
+const char* to_string(WeightedNormalMode mode) {
+  switch (mode) {
+    case WeightedNormalMode::FaceArea: return "face-area";
+    case WeightedNormalMode::CornerAngle: return "corner-angle";
+    case WeightedNormalMode::FaceAreaAndAngle: return "face-area-angle";
+  }
+  return "?";
+}
+
+// --- --sharp-edges FILE: "a b" per line, 0-based vertex indices, '#' starts a comment --------
+
+struct ListedEdge {
+  std::array<std::uint32_t, 2> edge;
+  std::size_t line;
+};
+
+std::optional<std::uint32_t> parse_index(std::string_view token) {
+  std::uint32_t value = 0;
+  const auto [rest, error] = std::from_chars(token.data(), token.data() + token.size(), value);
+  if (error != std::errc() || rest != token.data() + token.size()) return std::nullopt;
+  return value;
+}
+
+std::vector<std::string_view> split_words(std::string_view text) {
+  std::vector<std::string_view> words;
+  std::size_t k = 0;
+  while (k < text.size()) {
+    while (k < text.size() && std::isspace(static_cast<unsigned char>(text[k]))) ++k;
+    const std::size_t start = k;
+    while (k < text.size() && !std::isspace(static_cast<unsigned char>(text[k]))) ++k;
+    if (k > start) words.push_back(text.substr(start, k - start));
+  }
+  return words;
+}
+
+std::vector<ListedEdge> read_sharp_edges(const std::string& path) {
+  std::ifstream file(path);
+  if (!file) throw Error(path + ": cannot open the sharp edge list");
+  std::vector<ListedEdge> edges;
+  std::string line;
+  for (std::size_t number = 1; std::getline(file, line); ++number) {
+    const std::string_view content = std::string_view(line).substr(0, line.find('#'));
+    const std::vector<std::string_view> words = split_words(content);
+    if (words.empty()) continue;
+    const auto a = words.size() == 2 ? parse_index(words[0]) : std::nullopt;
+    const auto b = words.size() == 2 ? parse_index(words[1]) : std::nullopt;
+    if (!a || !b)
+      throw Error(fmt::format("{}:{}: expected two vertex indices (0-based) separated by space, found '{}'", path, number,
+                              std::string(content)));
+    if (*a == *b) throw Error(fmt::format("{}:{}: an edge needs two different vertices, found {} {}", path, number, *a, *b));
+    edges.push_back({{*a, *b}, number});
+  }
+  return edges;
+}
+
+// Checks the listed indices against the mesh as read; with a weld, maps them to welded vertices
+// (pairs that collapse into one vertex are dropped).
+std::vector<std::array<std::uint32_t, 2>> resolve_sharp_edges(const std::vector<ListedEdge>& listed, const std::string& path,
+                                                              std::size_t vertex_count, const Weld* weld) {
+  std::vector<std::array<std::uint32_t, 2>> edges;
+  for (const ListedEdge& e : listed) {
+    for (const std::uint32_t v : e.edge)
+      if (v >= vertex_count)
+        throw Error(fmt::format("{}:{}: vertex {} is out of range: the mesh has {} vertices", path, e.line, v, vertex_count));
+    std::array<std::uint32_t, 2> edge = e.edge;
+    if (weld) edge = {weld->remap[edge[0]], weld->remap[edge[1]]};
+    if (edge[0] != edge[1]) edges.push_back(edge);
+  }
+  return edges;
+}
+
+// --- the run ---------------------------------------------------------------------------------
+
+struct Summary {
+  std::size_t input_vertices = 0;
+  std::size_t welded_by_tolerance = 0;
+  std::optional<OrientReport> orientation;
+  Diagnostics vertex;                    // vertex-normal mode
+  std::optional<CornerDiagnostics> corner;  // sharp mode
+  std::size_t listed_edges = 0;
+};
+
+// With --weld, winding follows the welded connectivity (seam duplicates are one vertex), while
+// the mesh keeps its vertices.
+OrientReport orient_mesh(Mesh& mesh, bool weld) {
+  if (!weld) return orient(mesh);
+  const Weld welded = weld_vertices(mesh.positions);
+  std::vector<std::uint32_t> indices(mesh.indices.size());
+  for (std::size_t c = 0; c < indices.size(); ++c) indices[c] = welded.representatives[welded.remap[mesh.indices[c]]];
+  Orientation orientation = orient_faces(MeshView{mesh.positions, indices, mesh.face_offsets});
+  flip_faces(mesh, orientation.flip);
+  return std::move(orientation.report);
+}
+
+SharpFeatures sharp_features(const NormalsArguments& arguments, const Mesh& mesh,
+                             std::span<const std::array<std::uint32_t, 2>> edges) {
+  SharpFeatures sharp;
+  sharp.crease_angle_degrees = arguments.crease_degrees;
+  if (arguments.smoothing_groups) {
+    if (mesh.face_smoothing_groups.empty())
+      std::fprintf(stderr, "note: %s has no smoothing groups; --smoothing-groups changes nothing\n", arguments.input.c_str());
+    sharp.smoothing_groups = mesh.face_smoothing_groups;
+  }
+  sharp.sharp_edges = edges;
+  return sharp;
+}
+
+// Corner normals (or Blender's weighted normals), then the split. Returns the diagnostics.
+CornerDiagnostics compute_corner_normals(const NormalsArguments& arguments, const NormalOptions& options,
+                                         const SharpFeatures& sharp, Mesh& mesh, Timings& timings) {
+  std::vector<Vec3> normals(mesh.indices.size());
+  const CornerDiagnostics diagnostics = timings.run("normals", "computing corner normals", [&] {
+    if (!arguments.weighted_normal.empty()) {
+      WeightedNormalOptions weighted = parse_weighted_normal(arguments.weighted_normal);
+      weighted.sharp = sharp;
+      weighted.weld = options.weld;
+      weighted.strict = options.strict;
+      return weighted_normals(mesh.view(), normals, weighted);
+    }
+    const CornerOptions corner{.weighting = options.weighting, .sharp = sharp, .weld = options.weld, .strict = options.strict};
+    return corner_normals(mesh.view(), normals, corner);
+  });
+  timings.run("split", "splitting vertices", [&] { mesh = split_vertices(std::move(mesh), normals).mesh; });
+  return diagnostics;
+}
+
+std::string describe_normals(const NormalsArguments& arguments, const NormalOptions& options) {
+  if (!arguments.weighted_normal.empty()) {
+    const WeightedNormalOptions w = parse_weighted_normal(arguments.weighted_normal);
+    return fmt::format("weighted normals ({}, weight {}, threshold {}{})", to_string(w.mode), w.weight, w.threshold,
+                       w.keep_sharp ? ", keep sharp" : "");
+  }
+  return fmt::format("{}-weighted {}normals", to_string(options.weighting), arguments.sharp_mode() ? "corner " : "");
+}
+
+void print_notes(const Summary& s) {
+  if (s.corner && s.corner->total() > 0)
+    std::fprintf(stderr, "note: %zu degenerate faces, %zu isolated fans (zero normal), %zu cancelled fans\n",
+                 s.corner->degenerate_faces, s.corner->isolated_fans, s.corner->cancelled_fans);
+  if (!s.corner && s.vertex.total() > 0)
+    std::fprintf(stderr, "note: %zu degenerate faces, %zu isolated vertices (zero normal), %zu cancelled vertices\n",
+                 s.vertex.degenerate_faces, s.vertex.isolated_vertices, s.vertex.cancelled_vertices);
+  if (s.corner && s.corner->edges.unmatched_listed > 0)
+    std::fprintf(stderr, "note: %zu listed sharp edges are no edge of the mesh\n", s.corner->edges.unmatched_listed);
+  if (s.orientation) {
+    if (!s.orientation->non_manifold_edges.empty())
+      std::fprintf(stderr, "note: --orient: %zu non-manifold edges; winding was not carried across them\n",
+                   s.orientation->non_manifold_edges.size());
+    std::size_t non_orientable = 0;
+    for (const OrientedComponent& c : s.orientation->components) non_orientable += !c.orientable;
+    if (non_orientable > 0)
+      std::fprintf(stderr, "note: --orient: %zu components are not orientable (%zu edges left inconsistent)\n",
+                   non_orientable, s.orientation->conflict_edges.size());
+  }
+}
+
+void print_stats(const Mesh& mesh, const NormalsArguments& arguments, const NormalOptions& options, const Summary& s,
+                 const Timings& timings) {
+  std::fprintf(stderr, "vertices            %zu\n", mesh.vertex_count());
+  std::fprintf(stderr, "faces               %zu\n", mesh.face_count());
+  std::fprintf(stderr, "weighting           %s\n",
+               arguments.weighted_normal.empty() ? to_string(options.weighting) : "weighted-normal");
+  if (s.corner) {
+    const CornerDiagnostics& d = *s.corner;
+    std::fprintf(stderr, "unsplit vertices    %zu\n", s.input_vertices);
+    std::fprintf(stderr, "added by split      %zu\n", mesh.vertex_count() - s.input_vertices);
+    std::fprintf(stderr, "smooth fans         %zu\n", d.fans);
+    std::fprintf(stderr, "sharp edges         %zu (crease %zu, smoothing groups %zu, listed %zu, non-manifold %zu)\n",
+                 d.edges.sharp, d.edges.by_crease_angle, d.edges.by_smoothing_group, d.edges.by_list, d.edges.non_manifold);
+    if (!arguments.sharp_edges_file.empty())
+      std::fprintf(stderr, "listed edges        %zu (%zu not in the mesh)\n", s.listed_edges, d.edges.unmatched_listed);
+    std::fprintf(stderr, "degenerate faces    %zu\n", d.degenerate_faces);
+    std::fprintf(stderr, "isolated fans       %zu\n", d.isolated_fans);
+    std::fprintf(stderr, "cancelled fans      %zu\n", d.cancelled_fans);
+  } else {
+    std::fprintf(stderr, "degenerate faces    %zu\n", s.vertex.degenerate_faces);
+    std::fprintf(stderr, "isolated vertices   %zu\n", s.vertex.isolated_vertices);
+    std::fprintf(stderr, "cancelled vertices  %zu\n", s.vertex.cancelled_vertices);
+  }
+  const std::size_t welded = s.welded_by_tolerance + (s.corner ? s.corner->welded_vertices : s.vertex.welded_vertices);
+  if (options.weld) std::fprintf(stderr, "welded vertices     %zu\n", welded);
+  if (s.orientation) {
+    std::fprintf(stderr, "flipped faces       %zu\n", s.orientation->flipped_faces);
+    std::fprintf(stderr, "oriented components %zu\n", s.orientation->components.size());
+    std::fprintf(stderr, "non-manifold edges  %zu\n", s.orientation->non_manifold_edges.size());
+    std::fprintf(stderr, "conflict edges      %zu\n", s.orientation->conflict_edges.size());
+  }
+  for (const auto& [name, seconds] : timings.phases) std::fprintf(stderr, "time %-14s %.3f s\n", name.c_str(), seconds);
+}
+
+void run_normals(const NormalsArguments& arguments) {
+  std::unique_ptr<tbb::global_control> thread_limit;
+  if (arguments.threads > 0)
+    thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                         std::size_t(arguments.threads));
+  NormalOptions options;
+  options.weighting = parse_weighting(arguments.weighting);
+  options.weld = arguments.weld;
+  options.strict = arguments.strict;
+  format_from_path(arguments.output);  // fail on a bad output name before the work
+  // The edge list is small: read it first, so that a bad one fails before a long read.
+  const std::vector<ListedEdge> listed =
+      arguments.sharp_edges_file.empty() ? std::vector<ListedEdge>{} : read_sharp_edges(arguments.sharp_edges_file);
+
+  Timings timings;
+  Mesh mesh = timings.run("read", "reading " + arguments.input, [&] { return read_mesh(arguments.input); });
+  Summary summary;
+  summary.input_vertices = mesh.vertex_count();
+  summary.listed_edges = listed.size();
+  std::optional<Weld> weld;
+  if (arguments.weld_tolerance) {
+    weld = timings.run("weld", "welding", [&] { return weld_vertices(mesh.positions, {.tolerance = *arguments.weld_tolerance}); });
+    apply_weld(*weld, mesh);
+    summary.welded_by_tolerance = weld->merged();
+  }
+  const std::vector<std::array<std::uint32_t, 2>> sharp_edges =
+      resolve_sharp_edges(listed, arguments.sharp_edges_file, summary.input_vertices, weld ? &*weld : nullptr);
+  if (arguments.orient)
+    summary.orientation = timings.run("orient", "orienting faces", [&] { return orient_mesh(mesh, arguments.weld); });
+  summary.input_vertices = mesh.vertex_count();
+
+  if (arguments.sharp_mode()) {
+    summary.corner = compute_corner_normals(arguments, options, sharp_features(arguments, mesh, sharp_edges), mesh, timings);
+  } else {
+    std::vector<Vec3> normals(mesh.vertex_count());
+    summary.vertex = timings.run("normals", "computing normals", [&] { return vertex_normals(mesh.view(), normals, options); });
+    mesh.normals = std::move(normals);
+    mesh.normal_indices.clear();
+  }
+  timings.run("write", "writing " + arguments.output, [&] { write_mesh(arguments.output, mesh); });
+  std::printf("%s: %zu vertices, %zu faces, %s -> %s\n", arguments.input.c_str(), mesh.vertex_count(), mesh.face_count(),
+              describe_normals(arguments, options).c_str(), arguments.output.c_str());
+  print_notes(summary);
+  if (arguments.stats) print_stats(mesh, arguments, options, summary, timings);
+}
+
+}  // namespace
+
+Command add_normals_command(CLI::App& app) {
+  auto arguments = std::make_shared<NormalsArguments>();
+  CLI::App* command = app.add_subcommand(
+      "normals", "Compute normals (per vertex, or per corner with split vertices) and write a mesh with them");
+  command->add_option("input", arguments->input, "Input mesh (.obj .ply .stl .off)")->required();
+  command->add_option("-o,--output", arguments->output, "Output mesh; the format follows the extension")->required();
+  CLI::Option* weighting = command->add_option("--weighting", arguments->weighting, "Corner weighting (default angle)")
+      ->check(CLI::IsMember({"uniform", "angle", "area", "max", "inv-edge", "inv-sqrt-edge", "area-angle"}));
+  CLI::Option* weld = command->add_flag("--weld", arguments->weld, "Vertices at identical positions share one normal");
+  command->add_option("--threads", arguments->threads, "Worker threads (default: all cores)")->check(CLI::PositiveNumber);
+  command->add_flag("--strict", arguments->strict, "Fail on degenerate faces, isolated or cancelled vertices");
+  command->add_flag("--stats", arguments->stats, "Print counts, diagnostics and phase times to stderr");
+
+  // Sharp features: any of these writes corner normals with split vertices.
+  command->add_option("--crease", arguments->crease_degrees,
+                      "Edges whose faces' normals differ by more than DEG degrees are sharp")
+      ->type_name("DEG")
+      ->check(CLI::Range(0.0f, 180.0f));
+  command->add_flag("--smoothing-groups", arguments->smoothing_groups,
+                    "Faces share normals only within one OBJ smoothing group ('s off' faces are flat)");
+  command->add_option("--sharp-edges", arguments->sharp_edges_file,
+                      "Text file of sharp edges: two 0-based vertex indices per line, '#' starts a comment")
+      ->type_name("FILE");
+  command->add_option("--weighted-normal", arguments->weighted_normal,
+                      "Blender's Weighted Normal: mode=face-area|corner-angle|face-area-angle,weight=N (1..100),"
+                      "threshold=X,keep-sharp (any subset, comma separated)")
+      ->type_name("SPEC")
+      ->check([](const std::string& spec) {
+        try {
+          parse_weighted_normal(spec);
+          return std::string();
+        } catch (const std::invalid_argument& error) {
+          return std::string(error.what());
+        }
+      })
+      ->excludes(weighting);
+  // Repairs, before the normals.
+  command->add_option("--weld-tolerance", arguments->weld_tolerance,
+                      "With --weld: first merge vertices closer than REL times the bounding-box diagonal")
+      ->type_name("REL")
+      ->check(CLI::NonNegativeNumber)
+      ->needs(weld);
+  command->add_flag("--orient", arguments->orient,
+                    "Make face winding consistent and outward first (closed parts by volume; see docs)");
+  return [arguments] { run_normals(*arguments); };
+}
+
+}  // namespace nk::cli

@@ -1,0 +1,248 @@
+// report: turns the lines the side-by-side programs printed into the tables of
+// docs/benchmarks.md (Markdown on stdout).
+//
+//   nk_peer_report results.tsv > tables.md
+//
+// Input lines, tab separated:
+//   result  mesh triangles library method weighting threads build_ms median_ms min_ms runs note
+//   machine key value                       what the numbers were measured on
+//   file    tool wall_s peak_rss_kib note   one file-to-file run (several per tool: median wall)
+//   phase   tool read_ms normals_ms write_ms  printed by the program of the file line before
+//   skip    what why                        a program that did not run
+// Every ratio is a time divided by another time of the same mesh from the same run: the
+// reference is normalkit's area-weighted vertex_normals on 1 thread (what most peers compute,
+// on the thread count most of them use), and the floor is the streaming copy on 1 thread.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <tuple>
+#include <vector>
+
+namespace {
+
+struct Row {
+  std::string mesh, library, method, weighting, note;
+  std::size_t triangles = 0;
+  int threads = 0, runs = 0;
+  double build_ms = NAN, median_ms = NAN, min_ms = NAN;
+};
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> fields;
+  std::stringstream in(line);
+  std::string field;
+  while (std::getline(in, field, '\t')) fields.push_back(field);
+  return fields;
+}
+
+double number(const std::string& text) {
+  try {
+    return std::stod(text);
+  } catch (...) {
+    return NAN;
+  }
+}
+
+std::string format(const char* pattern, double value) {
+  char text[64];
+  std::snprintf(text, sizeof text, pattern, value);
+  return text;
+}
+
+// Three significant digits or so: enough for numbers that vary by a few percent run to run.
+std::string ms(double value) {
+  if (!std::isfinite(value)) return "–";
+  return format(value < 10 ? "%.2f" : value < 100 ? "%.1f" : "%.0f", value);
+}
+
+std::string ratio(double value) {
+  if (!std::isfinite(value)) return "–";
+  return format(value < 10 ? "%.2f×" : value < 100 ? "%.1f×" : "%.0f×", value);
+}
+
+std::string mtri_per_s(const Row& r) {
+  if (!std::isfinite(r.median_ms)) return "–";
+  return format("%.0f", double(r.triangles) / (r.median_ms * 1e3));
+}
+
+std::string threads(const Row& r) { return r.threads > 0 ? std::to_string(r.threads) : "–"; }
+
+bool is_reference(const Row& r) {
+  return r.library == "normalkit" && r.method == "vertex_normals" && r.weighting == "area" && r.threads == 1;
+}
+bool is_floor(const Row& r) { return r.library == "floor" && r.threads == 1; }
+
+// The rows of the overview and of the per-mesh tables: the floor, every peer, and normalkit's
+// area and angle paths, corner normals, face normals and Topology build. normalkit's other
+// weightings get a table of their own.
+bool in_overview(const Row& r) {
+  if (r.library != "normalkit") return true;
+  if (r.method == "vertex_normals" || r.method == "vertex_normals, reused Topology") {
+    return r.weighting == "area" || r.weighting == "angle";
+  }
+  return true;
+}
+
+// What identifies a row across meshes.
+std::string row_key(const Row& r) {
+  return r.library + "\t" + r.method + "\t" + r.weighting + "\t" + std::to_string(r.threads);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: %s results.tsv\n", argv[0]);
+    return 1;
+  }
+  std::ifstream in(argv[1]);
+  std::vector<Row> rows;
+  std::vector<std::pair<std::string, std::string>> machine, skips;
+  std::map<std::string, std::vector<std::vector<std::string>>> files;
+  std::map<std::string, std::vector<std::string>> phases;
+  std::vector<std::string> file_tools;
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto f = split(line);
+    if (f.empty()) continue;
+    if (f[0] == "result" && f.size() >= 11) {
+      Row r;
+      r.mesh = f[1];
+      r.triangles = std::size_t(number(f[2]));
+      r.library = f[3];
+      r.method = f[4];
+      r.weighting = f[5];
+      r.threads = int(number(f[6]));
+      r.build_ms = number(f[7]);
+      r.median_ms = number(f[8]);
+      r.min_ms = number(f[9]);
+      r.runs = int(number(f[10]));
+      r.note = f.size() > 11 ? f[11] : "";
+      rows.push_back(r);
+    } else if (f[0] == "machine" && f.size() >= 3) {
+      machine.emplace_back(f[1], f[2]);
+    } else if (f[0] == "skip" && f.size() >= 3) {
+      skips.emplace_back(f[1], f[2]);
+    } else if (f[0] == "file" && f.size() >= 4) {
+      if (!files.count(f[1])) file_tools.push_back(f[1]);
+      files[f[1]].push_back(f);
+    } else if (f[0] == "phase" && f.size() >= 5 && !file_tools.empty()) {
+      phases[file_tools.back()] = f;  // the phases of the file-to-file run just before
+    }
+  }
+
+  // Meshes in the order the run met them; per mesh, the two references.
+  std::vector<std::string> meshes;
+  std::map<std::string, std::size_t> triangles;
+  std::map<std::string, double> reference, floor_ms;
+  for (const Row& r : rows) {
+    if (std::find(meshes.begin(), meshes.end(), r.mesh) == meshes.end()) meshes.push_back(r.mesh);
+    triangles[r.mesh] = r.triangles;
+    if (is_reference(r)) reference[r.mesh] = r.median_ms;
+    if (is_floor(r)) floor_ms[r.mesh] = r.median_ms;
+  }
+  auto versus = [](const std::map<std::string, double>& base, const Row& r) {
+    const auto it = base.find(r.mesh);
+    return it == base.end() ? NAN : r.median_ms / it->second;
+  };
+
+  std::printf("## Machine\n\n");
+  for (const auto& [key, value] : machine) std::printf("- %s: %s\n", key.c_str(), value.c_str());
+
+  // Overview: one line per method, one column per mesh, "ms (÷ nk area 1T)". Then the same for
+  // normalkit's every weighting.
+  auto matrix = [&](bool overview) {
+    std::printf("| library | method | weighting | threads |");
+    for (const auto& m : meshes) std::printf(" %s |", m.c_str());
+    std::printf("\n| --- | --- | --- | ---: |");
+    for (std::size_t i = 0; i < meshes.size(); ++i) std::printf(" ---: |");
+    std::printf("\n");
+    // One line per library, method, weighting and thread count, grouped in the order the run
+    // met them, so that the 1- and 2-thread lines of a method stand together.
+    std::vector<const Row*> lines;
+    for (const Row& r : rows) {
+      if (in_overview(r) != overview || (!overview && r.library != "normalkit")) continue;
+      if (std::none_of(lines.begin(), lines.end(), [&](const Row* x) { return row_key(*x) == row_key(r); })) lines.push_back(&r);
+    }
+    auto rank = [&](auto field, const Row& r) {
+      return std::find_if(rows.begin(), rows.end(), [&](const Row& x) { return field(x) == field(r); }) - rows.begin();
+    };
+    auto library = [](const Row& x) { return x.library; };
+    auto method = [](const Row& x) { return x.library + x.method; };
+    auto weighting = [](const Row& x) { return x.library + x.method + x.weighting; };
+    std::stable_sort(lines.begin(), lines.end(), [&](const Row* a, const Row* b) {
+      return std::tuple(rank(library, *a), rank(method, *a), rank(weighting, *a), a->threads) <
+             std::tuple(rank(library, *b), rank(method, *b), rank(weighting, *b), b->threads);
+    });
+    for (const Row* entry : lines) {
+      const Row& r = *entry;
+      std::printf("| %s | %s | %s | %s |", r.library.c_str(), r.method.c_str(), r.weighting.c_str(), threads(r).c_str());
+      for (const auto& m : meshes) {
+        const auto it = std::find_if(rows.begin(), rows.end(), [&](const Row& x) { return x.mesh == m && row_key(x) == row_key(r); });
+        if (it == rows.end()) {
+          std::printf(" |");
+        } else if (!std::isfinite(it->median_ms)) {
+          std::printf(" capped |");
+        } else {
+          std::printf(" %s (%s) |", ms(it->median_ms).c_str(), ratio(versus(reference, *it)).c_str());
+        }
+      }
+      std::printf("\n");
+    }
+  };
+  std::printf("\n## Overview\n\nMedian milliseconds per call and, in brackets, the time divided by normalkit's "
+              "area-weighted `vertex_normals` on 1 thread for the same mesh (below 1: faster than that). "
+              "Details, build times and the floor ratio per mesh further down.\n\n");
+  matrix(true);
+  std::printf("\n## normalkit: the other weightings\n\nSame units as the overview.\n\n");
+  matrix(false);
+
+  // Per mesh, everything measured on it.
+  for (const auto& m : meshes) {
+    std::printf("\n## %s (%zu triangles)\n\n", m.c_str(), triangles[m]);
+    std::printf("| library | method | weighting | threads | build ms | median ms | min ms | M triangles/s | "
+                "÷ nk area 1T | ÷ floor 1T | runs | note |\n");
+    std::printf("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n");
+    for (const Row& r : rows) {
+      if (r.mesh != m || !in_overview(r)) continue;
+      std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %d | %s |\n", r.library.c_str(), r.method.c_str(),
+                  r.weighting.c_str(), threads(r).c_str(), ms(r.build_ms).c_str(), ms(r.median_ms).c_str(),
+                  ms(r.min_ms).c_str(), mtri_per_s(r).c_str(), ratio(versus(reference, r)).c_str(),
+                  ratio(versus(floor_ms, r)).c_str(), r.runs, r.note.c_str());
+    }
+  }
+
+  if (!file_tools.empty()) {
+    std::printf("\n## File to file: binary PLY -> vertex normals -> PLY\n\n"
+                "Whole process, median wall time of the runs and the largest peak resident memory "
+                "(/usr/bin/time -v).\n\n| tool | runs | wall s (median) | peak RSS MiB | phases (read / normals / write, ms) | note |\n"
+                "| --- | ---: | ---: | ---: | --- | --- |\n");
+    for (const auto& tool : file_tools) {
+      std::vector<double> walls;
+      double rss = 0;
+      std::string note;
+      for (const auto& f : files[tool]) {
+        walls.push_back(number(f[2]));
+        rss = std::max(rss, number(f[3]));
+        if (f.size() > 4) note = f[4];
+      }
+      std::sort(walls.begin(), walls.end());
+      const double wall = walls.size() % 2 ? walls[walls.size() / 2]
+                                           : 0.5 * (walls[walls.size() / 2 - 1] + walls[walls.size() / 2]);
+      std::string phase = "";
+      if (phases.count(tool)) phase = phases[tool][2] + " / " + phases[tool][3] + " / " + phases[tool][4];
+      std::printf("| %s | %zu | %s | %.0f | %s | %s |\n", tool.c_str(), walls.size(), format("%.2f", wall).c_str(),
+                  rss / 1024, phase.c_str(), note.c_str());
+    }
+  }
+
+  if (!skips.empty()) {
+    std::printf("\n## Not run\n\n");
+    for (const auto& [what, why] : skips) std::printf("- %s: %s\n", what.c_str(), why.c_str());
+  }
+  return 0;
+}

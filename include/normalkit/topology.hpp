@@ -1,0 +1,71 @@
+// Topology: the connectivity of a mesh, built once from its indices and reused for new positions.
+//
+// Holds the vertex -> corner adjacency as CSR arrays (corners of vertex v are
+// corners()[corner_offsets()[v] .. corner_offsets()[v+1]), in ascending corner order), the
+// corner -> face map, and the per-block vertex bounds the parallel normal kernels use. With
+// weld on, vertices with identical positions are merged first: adjacency is over the welded
+// ("canonical") vertices and every vertex maps to its canonical one.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "normalkit/mesh.hpp"
+
+namespace nk {
+
+struct TopologyOptions {
+  bool weld = false;  // merge vertices whose positions are identical (nk::weld_vertices, tolerance 0)
+};
+
+class Topology {
+ public:
+  // Validates the mesh (nk::Error on bad input) and builds the adjacency.
+  static Topology build(const MeshView& mesh, const TopologyOptions& options = {});
+
+  std::size_t vertex_count() const { return vertex_count_; }
+  std::size_t face_count() const { return face_offsets_.empty() ? indices_.size() / 3 : face_offsets_.size() - 1; }
+  std::size_t corner_count() const { return indices_.size(); }
+
+  // The indices adjacency follows: the input's, or remapped to canonical vertices when welded.
+  std::span<const std::uint32_t> indices() const { return indices_; }
+  std::span<const std::uint32_t> face_offsets() const { return face_offsets_; }
+  MeshView view(std::span<const Vec3> positions) const { return {positions, indices_, face_offsets_}; }
+
+  // vertex -> corners, CSR; vertex_count()+1 offsets.
+  std::span<const std::uint32_t> corner_offsets() const { return corner_offsets_; }
+  std::span<const std::uint32_t> vertex_corners() const { return vertex_corners_; }
+  std::span<const std::uint32_t> corners_of(std::uint32_t vertex) const {
+    return std::span<const std::uint32_t>(vertex_corners_).subspan(
+        corner_offsets_[vertex], corner_offsets_[vertex + 1] - corner_offsets_[vertex]);
+  }
+  // corner -> face (empty for triangle meshes: the face of corner c is c / 3).
+  std::uint32_t face_of_corner(std::uint32_t corner) const {
+    return corner_faces_.empty() ? corner / 3 : corner_faces_[corner];
+  }
+  // vertex -> canonical vertex (identity when not welded; then this span is empty).
+  std::span<const std::uint32_t> canonical() const { return canonical_; }
+  bool welded() const { return !canonical_.empty(); }
+  std::size_t welded_vertices() const { return welded_vertices_; }
+
+  // Per block of `block_faces` faces: smallest and largest vertex index used. Internal to the
+  // normal kernels, public so other core algorithms can share them.
+  static constexpr std::size_t block_faces = 4096;
+  std::span<const std::uint32_t> block_min_vertex() const { return block_min_; }
+  std::span<const std::uint32_t> block_max_vertex() const { return block_max_; }
+
+ private:
+  std::size_t vertex_count_ = 0;
+  std::vector<std::uint32_t> indices_;
+  std::vector<std::uint32_t> face_offsets_;
+  std::vector<std::uint32_t> corner_offsets_;
+  std::vector<std::uint32_t> vertex_corners_;
+  std::vector<std::uint32_t> corner_faces_;
+  std::vector<std::uint32_t> canonical_;
+  std::size_t welded_vertices_ = 0;
+  std::vector<std::uint32_t> block_min_;
+  std::vector<std::uint32_t> block_max_;
+};
+
+}  // namespace nk

@@ -1,0 +1,163 @@
+// The validation pass: every index and position checked once, in every build.
+#include "mesh_scan.hpp"
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include "normalkit/error.hpp"
+
+namespace nk::detail {
+namespace {
+
+std::string format_vec(const Vec3& p) {
+  auto number = [](float v) { return std::to_string(v); };
+  return "(" + number(p.x) + ", " + number(p.y) + ", " + number(p.z) + ")";
+}
+
+struct Box {
+  float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+                 std::numeric_limits<float>::infinity()};
+  float hi[3] = {-std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+                 -std::numeric_limits<float>::infinity()};
+  std::size_t first_bad = std::numeric_limits<std::size_t>::max();
+
+  void add(const Vec3& p) {
+    lo[0] = std::min(lo[0], p.x), hi[0] = std::max(hi[0], p.x);
+    lo[1] = std::min(lo[1], p.y), hi[1] = std::max(hi[1], p.y);
+    lo[2] = std::min(lo[2], p.z), hi[2] = std::max(hi[2], p.z);
+  }
+  void join(const Box& other) {
+    for (int i = 0; i < 3; ++i) lo[i] = std::min(lo[i], other.lo[i]), hi[i] = std::max(hi[i], other.hi[i]);
+    first_bad = std::min(first_bad, other.first_bad);
+  }
+};
+
+Box scan(std::span<const Vec3> positions) {
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, positions.size(), 1 << 16), Box{},
+      [&](const tbb::blocked_range<std::size_t>& range, Box box) {
+        for (std::size_t v = range.begin(); v < range.end(); ++v) {
+          const Vec3& p = positions[v];
+          // x - x is 0 for finite x and NaN for NaN or Inf: one test for all three coordinates.
+          if (!((p.x - p.x) + (p.y - p.y) + (p.z - p.z) == 0.0f)) {
+            box.first_bad = std::min(box.first_bad, v);
+            continue;
+          }
+          box.add(p);
+        }
+        return box;
+      },
+      [](Box a, const Box& b) { a.join(b); return a; });
+}
+
+float scale_for(const Box& box) {
+  float extent = 0;
+  for (int i = 0; i < 3; ++i) extent = std::max(extent, box.hi[i] - box.lo[i]);
+  // hi - lo can overflow to Inf for coordinates near float max; halve first in that case.
+  if (!std::isfinite(extent)) {
+    for (int i = 0; i < 3; ++i) extent = std::max(extent, box.hi[i] * 0.5f - box.lo[i] * 0.5f);
+    extent *= 2;
+  }
+  if (!(extent > 0) || !std::isfinite(extent)) return extent > 0 ? 0x1p-128f : 1.0f;
+  int exponent = 0;
+  std::frexp(extent, &exponent);  // extent = m * 2^exponent, m in [0.5, 1)
+  // Edges are at most sqrt(3) * extent < 2^(exponent + 1).
+  return std::ldexp(1.0f, -(exponent + 1));
+}
+
+}  // namespace
+
+float position_scale(std::span<const Vec3> positions) { return scale_for(scan(positions)); }
+
+float check_positions(std::span<const Vec3> positions) {
+  if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
+    throw Error("mesh has " + std::to_string(positions.size()) + " vertices; at most 4294967294 are supported");
+  const Box box = scan(positions);
+  if (box.first_bad != std::numeric_limits<std::size_t>::max())
+    throw Error("vertex " + std::to_string(box.first_bad) + " has a non-finite coordinate " +
+                format_vec(positions[box.first_bad]));
+  return scale_for(box);
+}
+
+void check_faces(const MeshView& mesh) {
+  if (mesh.face_offsets.empty()) {
+    if (mesh.indices.size() % 3 != 0)
+      throw Error("index count " + std::to_string(mesh.indices.size()) +
+                  " is not a multiple of 3 (a mesh without face offsets is a list of triangles)");
+    return;
+  }
+  const auto offsets = mesh.face_offsets;
+  if (offsets.front() != 0)
+    throw Error("face offsets must start at 0, but the first is " + std::to_string(offsets.front()));
+  for (std::size_t f = 0; f + 1 < offsets.size(); ++f) {
+    if (offsets[f + 1] < offsets[f] || offsets[f + 1] - offsets[f] < 3)
+      throw Error("face " + std::to_string(f) + " has " +
+                  (offsets[f + 1] < offsets[f] ? std::string("a negative number of")
+                                               : std::to_string(offsets[f + 1] - offsets[f])) +
+                  " corners; a face needs at least 3");
+  }
+  if (offsets.back() != mesh.indices.size())
+    throw Error("the last face offset is " + std::to_string(offsets.back()) + ", but there are " +
+                std::to_string(mesh.indices.size()) + " indices");
+}
+
+BlockBounds check_indices(const MeshView& mesh) {
+  const std::size_t faces = mesh.face_count();
+  const std::size_t blocks = (faces + faces_per_block - 1) / faces_per_block;
+  BlockBounds bounds;
+  bounds.min_vertex.resize(blocks);
+  bounds.max_vertex.resize(blocks);
+  const auto vertex_count = std::uint32_t(mesh.vertex_count());
+  const std::uint32_t* indices = mesh.indices.data();
+  auto scan_blocks = [&](std::size_t first_block, std::size_t end_block) {
+    bool bad = false;
+    for (std::size_t b = first_block; b < end_block; ++b) {
+      const std::size_t begin = mesh.face_begin(b * faces_per_block);
+      const std::size_t end = mesh.face_begin(std::min(faces, (b + 1) * faces_per_block));
+      std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
+      for (std::size_t c = begin; c < end; ++c) {
+        lo = std::min(lo, indices[c]);
+        hi = std::max(hi, indices[c]);
+      }
+      bounds.min_vertex[b] = lo;
+      bounds.max_vertex[b] = hi;
+      bad |= hi >= vertex_count;
+    }
+    return bad;
+  };
+  const bool bad = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, blocks, 4), false,
+      [&](const tbb::blocked_range<std::size_t>& range, bool so_far) {
+        return scan_blocks(range.begin(), range.end()) || so_far;
+      },
+      [](bool a, bool b) { return a || b; });
+  if (bad) {
+    // Rare path: find the first bad corner in order, so the message is the same on every run.
+    for (std::size_t c = 0; c < mesh.indices.size(); ++c) {
+      if (indices[c] < vertex_count) continue;
+      std::size_t face = c / 3;
+      if (!mesh.face_offsets.empty())
+        face = std::size_t(std::upper_bound(mesh.face_offsets.begin(), mesh.face_offsets.end(), c) -
+                           mesh.face_offsets.begin()) - 1;
+      throw Error("index " + std::to_string(c) + " of face " + std::to_string(face) + " is " +
+                  std::to_string(indices[c]) + ", but there are " + std::to_string(vertex_count) + " vertices");
+    }
+  }
+  return bounds;
+}
+
+}  // namespace nk::detail
+
+namespace nk {
+
+void validate(const MeshView& mesh) {
+  detail::check_positions(mesh.positions);
+  detail::check_faces(mesh);
+  detail::check_indices(mesh);
+}
+
+}  // namespace nk

@@ -1,0 +1,57 @@
+// Internal to src/core: the one validation pass over a mesh, and what it learns on the way.
+//
+// Validation reads every index and every position once; the kernels need, from the same data,
+// the bounding box (to choose an exact power-of-two scale that keeps every product of edge
+// lengths inside float range) and, per block of faces, the range of vertex indices used (so a
+// parallel task that owns a range of vertices can skip blocks that never touch it).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "normalkit/mesh.hpp"
+
+namespace nk::detail {
+
+// Faces per block of the block decomposition. Fixed, so that nothing depends on thread count.
+inline constexpr std::size_t faces_per_block = 4096;
+
+// Meshes below this many faces are computed on the calling thread (one size rule for all kernels).
+inline constexpr std::size_t parallel_face_threshold = 16384;
+
+struct BlockBounds {
+  std::vector<std::uint32_t> min_vertex;  // per block
+  std::vector<std::uint32_t> max_vertex;
+  std::size_t block_count() const { return min_vertex.size(); }
+};
+
+// Power of two s such that edge vectors scaled by s have length <= 1 (within a factor 2);
+// multiplying by a power of two is exact in float, so results do not depend on it, except that
+// huge (1e30) and tiny (1e-30) meshes no longer overflow or underflow.
+float position_scale(std::span<const Vec3> positions);
+
+// Throws nk::Error for the first non-finite coordinate; returns position_scale.
+float check_positions(std::span<const Vec3> positions);
+
+// Throws nk::Error for bad face offsets (first != 0, face with < 3 corners, last != size) or an
+// index count that is not a multiple of 3 for a triangle mesh.
+void check_faces(const MeshView& mesh);
+
+// Throws nk::Error for the first out-of-range index; returns the block bounds.
+BlockBounds check_indices(const MeshView& mesh);
+
+// Runs body(first_vertex, end_vertex) for a partition of [0, vertex_count) into contiguous
+// ranges, in parallel. Which partition is chosen may depend on the thread count; kernels that
+// use it must give each vertex the same result whatever its range (they sum in face order).
+template <typename Body>
+void for_vertex_ranges(std::size_t vertex_count, std::size_t face_count, const Body& body);
+
+// True when block b touches a vertex in [first, end).
+inline bool block_touches(const BlockBounds& bounds, std::size_t block, std::uint32_t first, std::uint32_t end) {
+  return bounds.max_vertex[block] >= first && bounds.min_vertex[block] < end;
+}
+
+}  // namespace nk::detail
+
+#include "mesh_scan_impl.hpp"

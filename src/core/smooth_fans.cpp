@@ -1,0 +1,59 @@
+// Checking SharpFeatures once, at the API boundary, and preparing them for the fan pass.
+#include "smooth_fans.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "normalkit/error.hpp"
+
+namespace nk::detail {
+namespace {
+
+void check_per_face(std::size_t size, std::size_t faces, const char* what) {
+  if (size != 0 && size != faces)
+    throw Error(std::string(what) + " has " + std::to_string(size) + " entries, but the mesh has " +
+                std::to_string(faces) + " faces");
+}
+
+}  // namespace
+
+SharpRules prepare_sharp_rules(const SharpFeatures& sharp, const Topology& topology) {
+  SharpRules rules;
+  check_per_face(sharp.smoothing_groups.size(), topology.face_count(), "smoothing_groups");
+  check_per_face(sharp.flat_faces.size(), topology.face_count(), "flat_faces");
+  rules.smoothing_groups = sharp.smoothing_groups;
+  rules.flat_faces = sharp.flat_faces;
+  rules.sharp_non_manifold = sharp.sharp_non_manifold;
+
+  if (sharp.crease_angle_degrees) {
+    const float degrees = *sharp.crease_angle_degrees;
+    if (!std::isfinite(degrees) || degrees < 0)
+      throw Error("crease angle must be a finite number of degrees >= 0, but is " + std::to_string(degrees));
+    // At 180 or more no angle between two normals exceeds the threshold: the rule is off.
+    const double limit = double(degrees) + crease_tolerance_degrees;
+    if (limit < 180) {
+      const double radians = limit * std::numbers::pi / 180;
+      rules.crease = true;
+      rules.crease_cos = float(std::cos(radians));
+      rules.crease_sin = float(std::sin(radians));
+      rules.crease_cos2 = rules.crease_cos * rules.crease_cos;
+    }
+  }
+
+  const auto canonical = topology.canonical();
+  rules.listed.reserve(sharp.sharp_edges.size());
+  for (std::size_t e = 0; e < sharp.sharp_edges.size(); ++e) {
+    auto [a, b] = sharp.sharp_edges[e];
+    if (a >= topology.vertex_count() || b >= topology.vertex_count())
+      throw Error("sharp edge " + std::to_string(e) + " is {" + std::to_string(a) + ", " + std::to_string(b) +
+                  "}, but there are " + std::to_string(topology.vertex_count()) + " vertices");
+    if (!canonical.empty()) a = canonical[a], b = canonical[b];
+    rules.listed.push_back(edge_key(a, b));
+  }
+  std::sort(rules.listed.begin(), rules.listed.end());
+  rules.listed.erase(std::unique(rules.listed.begin(), rules.listed.end()), rules.listed.end());
+  return rules;
+}
+
+}  // namespace nk::detail

@@ -1,0 +1,89 @@
+// Topology::build: the vertex -> corner adjacency (CSR) of a mesh, built once.
+//
+// Counting sort by vertex, in two passes over the corners. Both passes use the same
+// vertex-range partition as the normal kernels (mesh_scan.hpp): a task fills only the lists of
+// the vertices it owns, scanning corners in ascending order, so each list comes out sorted and
+// the arrays are identical for any thread count.
+#include "normalkit/topology.hpp"
+
+#include <limits>
+#include <numeric>
+#include <string>
+
+#include "mesh_scan.hpp"
+#include "normalkit/error.hpp"
+#include "normalkit/weld.hpp"
+
+namespace nk {
+namespace {
+
+// Calls visit(corner, vertex) for every corner whose vertex lies in [first, end), in ascending
+// corner order, skipping blocks that cannot contain one.
+template <typename Visit>
+void for_corners_in_range(const MeshView& mesh, const detail::BlockBounds& bounds, std::uint32_t first,
+                          std::uint32_t end, const Visit& visit) {
+  const std::size_t faces = mesh.face_count();
+  for (std::size_t b = 0; b < bounds.block_count(); ++b) {
+    if (!detail::block_touches(bounds, b, first, end)) continue;
+    const std::size_t begin = mesh.face_begin(b * detail::faces_per_block);
+    const std::size_t stop = mesh.face_begin(std::min(faces, (b + 1) * detail::faces_per_block));
+    for (std::size_t c = begin; c < stop; ++c) {
+      const std::uint32_t v = mesh.indices[c];
+      if (v >= first && v < end) visit(std::uint32_t(c), v);
+    }
+  }
+}
+
+}  // namespace
+
+Topology Topology::build(const MeshView& input, const TopologyOptions& options) {
+  detail::check_positions(input.positions);
+  detail::check_faces(input);
+  detail::check_indices(input);
+  if (input.indices.size() >= std::numeric_limits<std::uint32_t>::max())
+    throw Error("mesh has " + std::to_string(input.indices.size()) + " corners; at most 4294967294 are supported");
+
+  Topology topology;
+  topology.vertex_count_ = input.vertex_count();
+  topology.face_offsets_.assign(input.face_offsets.begin(), input.face_offsets.end());
+  topology.indices_.assign(input.indices.begin(), input.indices.end());
+  if (options.weld) {
+    const Weld weld = weld_vertices(input.positions);
+    topology.canonical_.resize(input.vertex_count());
+    for (std::size_t v = 0; v < topology.canonical_.size(); ++v)
+      topology.canonical_[v] = weld.representatives[weld.remap[v]];
+    for (std::uint32_t& index : topology.indices_) index = topology.canonical_[index];
+    topology.welded_vertices_ = weld.merged();
+  }
+  const MeshView mesh = topology.view(input.positions);
+  detail::BlockBounds bounds = detail::check_indices(mesh);
+
+  // Counting pass, then offsets, then the fill pass.
+  const std::size_t vertices = topology.vertex_count_;
+  topology.corner_offsets_.assign(vertices + 1, 0);
+  std::uint32_t* offsets = topology.corner_offsets_.data();
+  detail::for_vertex_ranges(vertices, mesh.face_count(), [&](std::uint32_t first, std::uint32_t end) {
+    for_corners_in_range(mesh, bounds, first, end, [&](std::uint32_t, std::uint32_t v) { ++offsets[v + 1]; });
+  });
+  std::partial_sum(topology.corner_offsets_.begin(), topology.corner_offsets_.end(), topology.corner_offsets_.begin());
+  topology.vertex_corners_.resize(mesh.indices.size());
+  std::uint32_t* corners = topology.vertex_corners_.data();
+  detail::for_vertex_ranges(vertices, mesh.face_count(), [&](std::uint32_t first, std::uint32_t end) {
+    // Each task advances its own vertices' cursors: copy of the offsets for its range.
+    std::vector<std::uint32_t> cursor(offsets + first, offsets + end);
+    for_corners_in_range(mesh, bounds, first, end,
+                         [&](std::uint32_t c, std::uint32_t v) { corners[cursor[v - first]++] = c; });
+  });
+
+  if (!mesh.face_offsets.empty()) {
+    topology.corner_faces_.resize(mesh.indices.size());
+    for (std::size_t f = 0; f < mesh.face_count(); ++f)
+      std::fill(topology.corner_faces_.begin() + mesh.face_begin(f), topology.corner_faces_.begin() + mesh.face_end(f),
+                std::uint32_t(f));
+  }
+  topology.block_min_ = std::move(bounds.min_vertex);
+  topology.block_max_ = std::move(bounds.max_vertex);
+  return topology;
+}
+
+}  // namespace nk

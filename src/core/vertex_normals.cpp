@@ -1,0 +1,261 @@
+// Vertex normals: normalise(sum over the vertex's corners of w(c) * n(face(c))).
+//
+// Scatter, partitioned by vertex: each task owns a contiguous range of vertices and walks the
+// faces, in face order, of the blocks that touch its range, adding the terms of the corners it
+// owns. Every vertex therefore sums its terms in ascending face order whatever the partition,
+// so 1, 2 and N threads give bitwise-identical results, with no atomics and no per-thread
+// copies of the output. A face whose corners fall in two ranges is evaluated by both tasks.
+#include <cmath>
+#include <mutex>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include "corner_terms.hpp"
+#include "normalkit/error.hpp"
+#include "normalkit/topology.hpp"
+#include "normalkit/weld.hpp"
+#include "vertex_sums.hpp"
+
+namespace nk::detail {
+namespace {
+
+template <Weighting W>
+void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float scale, std::span<Vec3> sums,
+                          std::span<float> magnitudes, std::uint32_t first, std::uint32_t end,
+                          std::size_t& degenerate) {
+  const Vec3* positions = mesh.positions.data();
+  const std::uint32_t* indices = mesh.indices.data();
+  const std::size_t faces = mesh.face_count();
+  const bool owns_all = first == 0 && end == sums.size();
+  for (std::size_t b = 0; b < bounds.block_count(); ++b) {
+    if (!block_touches(bounds, b, first, end)) continue;
+    const std::size_t face_end = std::min(faces, (b + 1) * faces_per_block);
+    const bool block_inside = owns_all || (bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
+    for (std::size_t f = b * faces_per_block; f < face_end; ++f) {
+      const std::uint32_t v[3] = {indices[3 * f], indices[3 * f + 1], indices[3 * f + 2]};
+      if (!block_inside && !((v[0] >= first && v[0] < end) || (v[1] >= first && v[1] < end) ||
+                             (v[2] >= first && v[2] < end)))
+        continue;
+      FaceTerms<3> terms;
+      if (!triangle_terms<W>(positions[v[0]], positions[v[1]], positions[v[2]], scale, terms)) {
+        if (v[0] >= first && v[0] < end) ++degenerate;  // counted once, by the owner of corner 0
+        continue;
+      }
+      for (int k = 0; k < 3; ++k) {
+        if (!block_inside && !(v[k] >= first && v[k] < end)) continue;
+        sums[v[k]] += terms.direction * terms.weight[k];
+        magnitudes[v[k]] += terms.direction_length * terms.weight[k];
+      }
+    }
+  }
+}
+
+void accumulate_polygons(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                         std::span<Vec3> sums, std::span<float> magnitudes, std::uint32_t first,
+                         std::uint32_t end, std::size_t& degenerate) {
+  const std::size_t faces = mesh.face_count();
+  std::vector<float> weights;
+  for (std::size_t b = 0; b < bounds.block_count(); ++b) {
+    if (!block_touches(bounds, b, first, end)) continue;
+    const std::size_t face_end = std::min(faces, (b + 1) * faces_per_block);
+    for (std::size_t f = b * faces_per_block; f < face_end; ++f) {
+      const std::size_t begin = mesh.face_begin(f), size = mesh.face_size(f);
+      const std::uint32_t* corner = mesh.indices.data() + begin;
+      bool touches = false;
+      for (std::size_t k = 0; k < size; ++k) touches |= corner[k] >= first && corner[k] < end;
+      if (!touches) continue;
+      auto position = [&](std::size_t k) { return mesh.positions[corner[k]]; };
+      weights.resize(size);
+      Vec3 direction;
+      float direction_length = 0;
+      bool ok = false;
+      if (size == 3) {
+        FaceTerms<3> terms;
+        ok = dispatch(weighting, [&]<Weighting W>() {
+          return triangle_terms<W>(position(0), position(1), position(2), scale, terms);
+        });
+        direction = terms.direction, direction_length = terms.direction_length;
+        std::copy(terms.weight, terms.weight + 3, weights.begin());
+      } else {
+        ok = polygon_terms(weighting, size, position, scale, direction, direction_length, weights.data());
+      }
+      if (!ok) {
+        if (corner[0] >= first && corner[0] < end) ++degenerate;
+        continue;
+      }
+      for (std::size_t k = 0; k < size; ++k) {
+        if (!(corner[k] >= first && corner[k] < end)) continue;
+        sums[corner[k]] += direction * weights[k];
+        magnitudes[corner[k]] += direction_length * weights[k];
+      }
+    }
+  }
+}
+
+// The normal of the face with the largest weight at each cancelled vertex (first in face order
+// on ties). Rare, so a plain sequential pass.
+void fall_back_to_largest_face(const MeshView& mesh, Weighting weighting, float scale, std::span<Vec3> out,
+                               const std::vector<std::uint8_t>& cancelled) {
+  std::vector<float> best(out.size(), -1.0f);
+  std::vector<float> weights;
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+    const std::size_t begin = mesh.face_begin(f), size = mesh.face_size(f);
+    const std::uint32_t* corner = mesh.indices.data() + begin;
+    bool wanted = false;
+    for (std::size_t k = 0; k < size; ++k) wanted |= cancelled[corner[k]] != 0;
+    if (!wanted) continue;
+    auto position = [&](std::size_t k) { return mesh.positions[corner[k]]; };
+    weights.resize(size);
+    Vec3 direction;
+    float direction_length = 0;
+    if (!polygon_terms(weighting, size, position, scale, direction, direction_length, weights.data())) continue;
+    const Vec3 unit = direction * (1.0f / direction_length);
+    for (std::size_t k = 0; k < size; ++k) {
+      const std::uint32_t v = corner[k];
+      const float magnitude = direction_length * weights[k];
+      if (cancelled[v] && magnitude > best[v]) best[v] = magnitude, out[v] = unit;
+    }
+  }
+}
+
+}  // namespace
+
+void accumulate_vertex_sums(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                            std::span<Vec3> sums, std::span<float> magnitudes, std::size_t& degenerate_faces) {
+  degenerate_faces = 0;
+  std::fill(sums.begin(), sums.end(), Vec3{});
+  std::fill(magnitudes.begin(), magnitudes.end(), 0.0f);
+  std::vector<std::size_t> degenerate_per_range;
+  std::mutex mutex;
+  for_vertex_ranges(mesh.vertex_count(), mesh.face_count(), [&](std::uint32_t first, std::uint32_t end) {
+    std::size_t degenerate = 0;
+    if (mesh.triangles_only()) {
+      dispatch(weighting, [&]<Weighting W>() {
+        accumulate_triangles<W>(mesh, bounds, scale, sums, magnitudes, first, end, degenerate);
+      });
+    } else {
+      accumulate_polygons(mesh, bounds, weighting, scale, sums, magnitudes, first, end, degenerate);
+    }
+    std::lock_guard lock(mutex);
+    degenerate_faces += degenerate;
+  });
+}
+
+void finish_vertex_normals(const MeshView& mesh, Weighting weighting, float scale, std::span<Vec3> sums,
+                           std::span<const float> magnitudes, Diagnostics& diagnostics) {
+  struct Counts {
+    std::size_t isolated = 0, cancelled = 0;
+  };
+  std::vector<std::uint8_t> cancelled_flags;
+  const Counts counts = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, sums.size(), 1 << 14), Counts{},
+      [&](const tbb::blocked_range<std::size_t>& range, Counts c) {
+        for (std::size_t v = range.begin(); v < range.end(); ++v) {
+          const float total = magnitudes[v];
+          const float sum_length = length(sums[v]);
+          if (!(total > 0)) {
+            sums[v] = Vec3{};
+            ++c.isolated;
+          } else if (!(sum_length > cancellation_threshold * total)) {
+            sums[v] = Vec3{};
+            ++c.cancelled;
+          } else {
+            sums[v] = sums[v] * (1.0f / sum_length);
+          }
+        }
+        return c;
+      },
+      [](Counts a, const Counts& b) { return Counts{a.isolated + b.isolated, a.cancelled + b.cancelled}; });
+  diagnostics.isolated_vertices = counts.isolated;
+  diagnostics.cancelled_vertices = counts.cancelled;
+  if (counts.cancelled == 0) return;
+  cancelled_flags.assign(sums.size(), 0);
+  for (std::size_t v = 0; v < sums.size(); ++v)
+    cancelled_flags[v] = magnitudes[v] > 0 && sums[v] == Vec3{};
+  fall_back_to_largest_face(mesh, weighting, scale, sums, cancelled_flags);
+}
+
+void enforce_strict(const NormalOptions& options, const Diagnostics& d) {
+  if (!options.strict || d.total() == 0) return;
+  throw Error("strict: " + std::to_string(d.degenerate_faces) + " degenerate faces, " +
+              std::to_string(d.isolated_vertices) + " isolated vertices, " + std::to_string(d.cancelled_vertices) +
+              " vertices whose normal sum cancels");
+}
+
+}  // namespace nk::detail
+
+namespace nk {
+namespace {
+
+void check_output(std::size_t got, std::size_t want, const char* what) {
+  if (got != want)
+    throw Error(std::string("output span has ") + std::to_string(got) + " entries, but the mesh has " +
+                std::to_string(want) + " " + what);
+}
+
+Diagnostics compute(const MeshView& mesh, const detail::BlockBounds& bounds, float scale, std::span<Vec3> out,
+                    const NormalOptions& options) {
+  Diagnostics diagnostics;
+  std::vector<float> magnitudes(out.size());
+  detail::accumulate_vertex_sums(mesh, bounds, options.weighting, scale, out, magnitudes, diagnostics.degenerate_faces);
+  detail::finish_vertex_normals(mesh, options.weighting, scale, out, magnitudes, diagnostics);
+  return diagnostics;
+}
+
+}  // namespace
+
+Diagnostics vertex_normals(const MeshView& mesh, std::span<Vec3> out, const NormalOptions& options) {
+  const float scale = detail::check_positions(mesh.positions);
+  detail::check_faces(mesh);
+  const detail::BlockBounds bounds = detail::check_indices(mesh);
+  check_output(out.size(), mesh.vertex_count(), "vertices");
+  Diagnostics diagnostics;
+  if (!options.weld) {
+    diagnostics = compute(mesh, bounds, scale, out, options);
+  } else {
+    // Adjacency over welded vertices: each corner points at the first vertex with its
+    // position; that vertex's normal is then copied to every vertex sharing the position.
+    const Weld weld = weld_vertices(mesh.positions);
+    std::vector<std::uint32_t> indices(mesh.indices.size());
+    for (std::size_t c = 0; c < indices.size(); ++c) indices[c] = weld.representatives[weld.remap[mesh.indices[c]]];
+    const MeshView welded{mesh.positions, indices, mesh.face_offsets};
+    diagnostics = compute(welded, detail::check_indices(welded), scale, out, options);
+    for (std::size_t v = 0; v < out.size(); ++v) out[v] = out[weld.representatives[weld.remap[v]]];
+    // Vertices merged into another are not isolated: only count representatives.
+    diagnostics.isolated_vertices -= weld.merged();
+    diagnostics.welded_vertices = weld.merged();
+  }
+  detail::enforce_strict(options, diagnostics);
+  return diagnostics;
+}
+
+std::vector<Vec3> vertex_normals(const MeshView& mesh, const NormalOptions& options) {
+  std::vector<Vec3> out(mesh.vertex_count());
+  vertex_normals(mesh, out, options);
+  return out;
+}
+
+Diagnostics vertex_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
+                           const NormalOptions& options) {
+  if (positions.size() != topology.vertex_count())
+    throw Error("positions have " + std::to_string(positions.size()) + " entries, but the topology has " +
+                std::to_string(topology.vertex_count()) + " vertices");
+  check_output(out.size(), topology.vertex_count(), "vertices");
+  const float scale = detail::check_positions(positions);
+  const MeshView mesh = topology.view(positions);
+  const detail::BlockBounds bounds{{topology.block_min_vertex().begin(), topology.block_min_vertex().end()},
+                                   {topology.block_max_vertex().begin(), topology.block_max_vertex().end()}};
+  Diagnostics diagnostics = compute(mesh, bounds, scale, out, options);
+  if (topology.welded()) {
+    const auto canonical = topology.canonical();
+    for (std::size_t v = 0; v < out.size(); ++v) out[v] = out[canonical[v]];
+    diagnostics.isolated_vertices -= topology.welded_vertices();
+    diagnostics.welded_vertices = topology.welded_vertices();
+  }
+  detail::enforce_strict(options, diagnostics);
+  return diagnostics;
+}
+
+}  // namespace nk

@@ -1,0 +1,486 @@
+// STL, the stereolithography format (3D Systems, 1987): reading and writing.
+//
+// STL stores a triangle soup: every triangle carries its own three corner positions and a facet
+// normal, with no shared vertices. Two encodings exist:
+//   binary: an 80-byte header (free text, by convention not starting with "solid", although
+//     many exporters ignore that), a little-endian uint32 triangle count, then 50 bytes per
+//     triangle: normal, three vertices (twelve float32) and a 16-bit "attribute byte count"
+//     that some tools use for colour;
+//   ascii: "solid NAME", then per triangle "facet normal nx ny nz / outer loop / vertex x y z
+//     (three times) / endloop / endfacet", then "endsolid NAME".
+//
+// Detection: a file whose size is exactly 84 + 50 * (its triangle count) is binary, even when it
+// starts with "solid" (SolidWorks and others write such headers). Otherwise a file starting with
+// "solid" followed by text is ascii; anything else is a binary file of the wrong size, reported
+// with both sizes.
+//
+// What survives a read (docs/io-ply-stl.md):
+//   - positions: welded into shared vertices when ReadOptions::weld_stl (the default), with
+//     nk::weld_vertices and ReadOptions::stl_weld_tolerance; three vertices per triangle otherwise;
+//   - facet normals are NOT kept: files in the wild often hold zero, stale or flipped ones, and
+//     every consumer recomputes them (write_stl does, from the positions);
+//   - the attribute word: face property "attribute" (uint16) when any triangle has a nonzero one;
+//   - the binary header text (trailing NULs and spaces removed) or the ascii solid name: in
+//     comments, and written back by write_stl.
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io_common.hpp"
+#include "normalkit/weld.hpp"
+
+namespace nk {
+namespace {
+
+constexpr std::size_t header_size = 80;
+constexpr std::size_t count_size = 4;
+constexpr std::size_t record_size = 50;
+constexpr std::size_t first_record = header_size + count_size;
+
+std::uint32_t load_u32_le(const char* from) {
+  std::uint32_t value;
+  std::memcpy(&value, from, 4);
+  if constexpr (std::endian::native == std::endian::big) value = __builtin_bswap32(value);
+  return value;
+}
+std::uint16_t load_u16_le(const char* from) {
+  std::uint16_t value;
+  std::memcpy(&value, from, 2);
+  if constexpr (std::endian::native == std::endian::big) value = __builtin_bswap16(value);
+  return value;
+}
+float load_float_le(const char* from) { return std::bit_cast<float>(load_u32_le(from)); }
+
+void store_u32_le(char* to, std::uint32_t value) {
+  if constexpr (std::endian::native == std::endian::big) value = __builtin_bswap32(value);
+  std::memcpy(to, &value, 4);
+}
+void store_u16_le(char* to, std::uint16_t value) {
+  if constexpr (std::endian::native == std::endian::big) value = __builtin_bswap16(value);
+  std::memcpy(to, &value, 2);
+}
+void store_float_le(char* to, float value) { store_u32_le(to, std::bit_cast<std::uint32_t>(value)); }
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
+
+bool equals_ignoring_case(std::string_view a, std::string_view b) {
+  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
+           return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
+         });
+}
+
+std::string quoted(std::string_view text) {
+  constexpr std::size_t longest = 40;
+  std::string result = "'";
+  for (std::size_t i = 0; i < std::min(text.size(), longest); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    result += (c >= 32 && c < 127) ? static_cast<char>(c) : '?';
+  }
+  if (text.size() > longest) result += "...";
+  return result + "'";
+}
+
+std::string_view trimmed(std::string_view text) {
+  while (!text.empty() && (is_space(text.front()) || text.front() == '\0')) text.remove_prefix(1);
+  while (!text.empty() && (is_space(text.back()) || text.back() == '\0')) text.remove_suffix(1);
+  return text;
+}
+
+// --- which encoding -----------------------------------------------------------------------
+
+bool starts_with_solid(std::string_view bytes) {
+  std::size_t i = 0;
+  while (i < bytes.size() && is_space(bytes[i])) ++i;
+  const std::string_view word = bytes.substr(i, 5);
+  return equals_ignoring_case(word, "solid") && (i + 5 == bytes.size() || is_space(bytes[i + 5]));
+}
+
+// Text has no control bytes other than whitespace; a binary file's floats almost always do.
+bool looks_like_text(std::string_view bytes) {
+  const std::string_view start = bytes.substr(0, 1024);
+  return std::none_of(start.begin(), start.end(), [](char c) {
+    const auto byte = static_cast<unsigned char>(c);
+    return byte < 32 && !is_space(c);
+  });
+}
+
+enum class Encoding { Ascii, Binary };
+
+Encoding detect_encoding(std::string_view bytes, const std::string& name) {
+  if (bytes.empty()) io::fail(name, "empty file");
+  if (bytes.size() >= first_record) {
+    const std::uint64_t triangles = load_u32_le(bytes.data() + header_size);
+    if (first_record + record_size * triangles == bytes.size()) return Encoding::Binary;
+  }
+  if (starts_with_solid(bytes) && looks_like_text(bytes)) return Encoding::Ascii;
+  if (bytes.size() < first_record)
+    io::fail(name, fmt::format("not an STL file: {} bytes are too few for a binary STL (84 at least) and the file does "
+                               "not start with 'solid'",
+                               bytes.size()));
+  const std::uint64_t triangles = load_u32_le(bytes.data() + header_size);
+  io::fail_at_byte(name, header_size,
+                   fmt::format("binary STL declares {} triangles, which take {} bytes, but the file has {} bytes",
+                               triangles, first_record + record_size * triangles, bytes.size()));
+}
+
+// --- binary -------------------------------------------------------------------------------
+
+struct Soup {
+  std::vector<Vec3> corners;              // three per triangle
+  std::vector<std::uint16_t> attributes;  // one per triangle
+  std::vector<std::string> names;         // header text or solid names
+};
+
+Soup read_binary(std::string_view bytes, const std::string& name) {
+  const std::size_t triangles = load_u32_le(bytes.data() + header_size);
+  Soup soup;
+  const std::string_view header = trimmed(bytes.substr(0, header_size));
+  if (!header.empty()) soup.names.emplace_back(header);
+  // reserve + insert rather than resize: no zero-filling of arrays about to be overwritten.
+  soup.corners.reserve(3 * triangles);
+  soup.attributes.reserve(triangles);
+  const char* records = bytes.data() + first_record;
+  for (std::size_t t = 0; t < triangles; ++t) {
+    const char* record = records + t * record_size;
+    Vec3 corners[3];
+    if constexpr (std::endian::native == std::endian::little) {
+      std::memcpy(corners, record + 12, 36);
+    } else {
+      for (std::size_t k = 0; k < 9; ++k) (&corners[k / 3].x)[k % 3] = load_float_le(record + 12 + 4 * k);
+    }
+    soup.corners.insert(soup.corners.end(), corners, corners + 3);
+    soup.attributes.push_back(load_u16_le(record + 48));
+  }
+  // Validation after the copy keeps the copy loop tight; the first bad value is then located.
+  for (std::size_t c = 0; c < soup.corners.size(); ++c) {
+    const Vec3& p = soup.corners[c];
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) continue;
+    const float coordinates[3] = {p.x, p.y, p.z};
+    const std::size_t axis = !std::isfinite(p.x) ? 0 : !std::isfinite(p.y) ? 1 : 2;
+    io::fail_at_byte(name, first_record + (c / 3) * record_size + 12 + 12 * (c % 3) + 4 * axis,
+                     fmt::format("vertex {} of triangle {} is not finite ({}, {}, {})", c % 3, c / 3, coordinates[0],
+                                 coordinates[1], coordinates[2]));
+  }
+  return soup;
+}
+
+// --- ascii --------------------------------------------------------------------------------
+
+class AsciiReader {
+ public:
+  AsciiReader(std::string_view bytes, const std::string& name) : bytes_(bytes), name_(name) {}
+
+  Soup read() {
+    // One or more solids; each "solid NAME ... endsolid [NAME]".
+    expect_keyword("solid");
+    while (true) {
+      read_solid();
+      skip_space();
+      if (position_ >= bytes_.size()) return std::move(soup_);
+      if (!next_is_keyword("solid")) fail("unexpected data after 'endsolid': " + quoted(peek_word()));
+      expect_keyword("solid");
+    }
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const { io::fail_at_line(name_, line_, what); }
+
+  void skip_space() {
+    while (position_ < bytes_.size() && is_space(bytes_[position_])) {
+      if (bytes_[position_] == '\n') ++line_;
+      ++position_;
+    }
+  }
+  std::string_view peek_word() const {
+    std::size_t end = position_;
+    while (end < bytes_.size() && !is_space(bytes_[end])) ++end;
+    return bytes_.substr(position_, end - position_);
+  }
+  std::string_view word(std::string_view expected) {
+    skip_space();
+    if (position_ >= bytes_.size()) {
+      if (facet_ >= 0) fail(fmt::format("file ends inside facet {} (expected '{}')", facet_, expected));
+      fail(fmt::format("file ends before '{}'", expected));
+    }
+    const std::string_view result = peek_word();
+    position_ += result.size();
+    return result;
+  }
+  bool next_is_keyword(std::string_view keyword) {
+    skip_space();
+    return equals_ignoring_case(peek_word(), keyword);
+  }
+  void expect_keyword(std::string_view keyword) {
+    const std::string_view found = word(keyword);
+    if (!equals_ignoring_case(found, keyword)) fail(fmt::format("expected '{}', found {}", keyword, quoted(found)));
+  }
+  // The rest of the current line (a solid's name).
+  std::string_view rest_of_line() {
+    const std::size_t end = std::min(bytes_.find('\n', position_), bytes_.size());
+    const std::string_view text = bytes_.substr(position_, end - position_);
+    position_ = end;
+    return trimmed(text);
+  }
+  float number(std::string_view what) {
+    const std::string_view text = word(what);
+    const char* begin = text.data();
+    const char* end = text.data() + text.size();
+    if (begin != end && *begin == '+') ++begin;
+    float value = 0;
+    const auto [stop, error] = std::from_chars(begin, end, value);
+    if (error == std::errc::result_out_of_range) fail(fmt::format("{} {} is out of range for a float", what, quoted(text)));
+    if (error != std::errc() || stop != end) fail(fmt::format("expected a number ({}), found {}", what, quoted(text)));
+    return value;
+  }
+
+  void read_solid() {
+    const std::string_view solid_name = rest_of_line();
+    if (!solid_name.empty()) soup_.names.emplace_back(solid_name);
+    while (true) {
+      const std::string_view keyword = word("endsolid");
+      if (equals_ignoring_case(keyword, "endsolid")) {
+        rest_of_line();  // the repeated name, if any
+        return;
+      }
+      if (!equals_ignoring_case(keyword, "facet")) fail(fmt::format("expected 'facet' or 'endsolid', found {}", quoted(keyword)));
+      read_facet();
+    }
+  }
+
+  void read_facet() {
+    facet_ = static_cast<std::int64_t>(soup_.attributes.size());
+    expect_keyword("normal");
+    for (const char* axis : {"normal x", "normal y", "normal z"}) number(axis);  // not kept: see above
+    expect_keyword("outer");
+    expect_keyword("loop");
+    int corners = 0;
+    while (true) {
+      const std::string_view keyword = word("endloop");
+      if (equals_ignoring_case(keyword, "endloop")) break;
+      if (!equals_ignoring_case(keyword, "vertex")) fail(fmt::format("expected 'vertex' or 'endloop', found {}", quoted(keyword)));
+      if (corners == 3) fail(fmt::format("facet {} has more than 3 vertices (STL facets are triangles)", facet_));
+      const std::size_t vertex_line = line_;
+      Vec3 p;
+      p.x = number("vertex x");
+      p.y = number("vertex y");
+      p.z = number("vertex z");
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+        io::fail_at_line(name_, vertex_line,
+                         fmt::format("vertex {} of facet {} is not finite ({}, {}, {})", corners, facet_, p.x, p.y, p.z));
+      soup_.corners.push_back(p);
+      ++corners;
+    }
+    if (corners != 3) fail(fmt::format("facet {} has {} vertices; STL facets have 3", facet_, corners));
+    expect_keyword("endfacet");
+    soup_.attributes.push_back(0);
+    facet_ = -1;
+  }
+
+  std::string_view bytes_;
+  const std::string& name_;
+  std::size_t position_ = 0;
+  std::size_t line_ = 1;
+  std::int64_t facet_ = -1;  // the facet being read, for messages
+  Soup soup_;
+};
+
+// --- from soup to mesh --------------------------------------------------------------------
+
+Mesh mesh_from_soup(Soup soup, const ReadOptions& options) {
+  Mesh mesh;
+  if (soup.corners.size() > std::numeric_limits<std::uint32_t>::max())
+    throw Error("STL: too many triangles for 32-bit indices");
+  if (options.weld_stl) {
+    Weld weld = weld_vertices(soup.corners, {.tolerance = options.stl_weld_tolerance});
+    mesh.positions.reserve(weld.representatives.size());
+    for (const std::uint32_t corner : weld.representatives) mesh.positions.push_back(soup.corners[corner]);
+    mesh.indices = std::move(weld.remap);
+  } else {
+    mesh.positions = std::move(soup.corners);
+    mesh.indices.resize(mesh.positions.size());
+    for (std::size_t c = 0; c < mesh.indices.size(); ++c) mesh.indices[c] = static_cast<std::uint32_t>(c);
+  }
+  if (std::any_of(soup.attributes.begin(), soup.attributes.end(), [](std::uint16_t a) { return a != 0; })) {
+    Property attribute;
+    attribute.name = "attribute";
+    attribute.type = ScalarType::UInt16;
+    attribute.values.assign(soup.attributes.begin(), soup.attributes.end());
+    mesh.face_properties.push_back(std::move(attribute));
+  }
+  mesh.comments = std::move(soup.names);
+  return mesh;
+}
+
+}  // namespace
+
+Mesh read_stl(std::string_view bytes, const std::string& name, const ReadOptions& options) {
+  if (detect_encoding(bytes, name) == Encoding::Binary) {
+    Mesh mesh = mesh_from_soup(read_binary(bytes, name), options);
+    mesh.source_encoding = "binary_little_endian";
+    return mesh;
+  }
+  Mesh mesh = mesh_from_soup(AsciiReader(bytes, name).read(), options);
+  mesh.source_encoding = "ascii";
+  return mesh;
+}
+
+// ==========================================================================================
+// Writing. Faces with more than three corners are fan-triangulated from their first corner
+// (c0 c1 c2, c0 c2 c3, ...), exact for convex planar polygons. Each triangle's facet normal is
+// computed here from its positions: the normalised cross product of two edges, in double, and
+// (0, 0, 0) for a degenerate triangle. The attribute word comes from a face property
+// "attribute" when there is one (each triangle of a polygon repeats it), else 0. The header
+// (binary) or solid name (ascii) is the first comment, cut to 80 bytes in binary, empty when
+// there is none.
+// ==========================================================================================
+namespace {
+
+[[noreturn]] void write_error(const std::string& what) { throw Error("write_stl: " + what); }
+
+void validate_for_stl(const Mesh& mesh) {
+  const std::size_t vertex_count = mesh.positions.size();
+  for (std::size_t v = 0; v < vertex_count; ++v) {
+    const Vec3& p = mesh.positions[v];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      write_error(fmt::format("position of vertex {} is not finite ({}, {}, {})", v, p.x, p.y, p.z));
+  }
+  const std::size_t face_count = mesh.face_count();
+  if (!mesh.face_offsets.empty()) {
+    if (mesh.face_offsets.front() != 0 || mesh.face_offsets.back() != mesh.indices.size())
+      write_error("face_offsets must start at 0 and end at the number of indices");
+    for (std::size_t f = 0; f < face_count; ++f)
+      if (mesh.face_offsets[f + 1] < mesh.face_offsets[f] + 3)
+        write_error(fmt::format("face {} has fewer than 3 corners", f));
+  } else if (mesh.indices.size() % 3 != 0) {
+    write_error("without face_offsets the number of indices must be a multiple of 3");
+  }
+  for (std::size_t corner = 0; corner < mesh.indices.size(); ++corner)
+    if (mesh.indices[corner] >= vertex_count)
+      write_error(fmt::format("index of corner {} is {}, but there are {} vertices", corner, mesh.indices[corner], vertex_count));
+}
+
+// The per-face attribute words, or empty when the mesh has no usable "attribute" property.
+std::vector<std::uint16_t> attributes_of(const Mesh& mesh) {
+  for (const Property& property : mesh.face_properties) {
+    if (property.name != "attribute" || property.is_list) continue;
+    if (property.values.size() != mesh.face_count())
+      write_error(fmt::format("face property 'attribute' has {} values for {} faces", property.values.size(), mesh.face_count()));
+    std::vector<std::uint16_t> attributes;
+    attributes.reserve(property.values.size());
+    for (std::size_t f = 0; f < property.values.size(); ++f) {
+      const double value = property.values[f];
+      if (!(value >= 0 && value <= 65535 && value == std::floor(value)))
+        write_error(fmt::format("attribute of face {} is {}, which does not fit 16 bits", f, value));
+      attributes.push_back(static_cast<std::uint16_t>(value));
+    }
+    return attributes;
+  }
+  return {};
+}
+
+Vec3 facet_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const double e1[3] = {double(b.x) - a.x, double(b.y) - a.y, double(b.z) - a.z};
+  const double e2[3] = {double(c.x) - a.x, double(c.y) - a.y, double(c.z) - a.z};
+  const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+  const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  if (!(length > 0) || !std::isfinite(length)) return {0, 0, 0};
+  return {float(n[0] / length), float(n[1] / length), float(n[2] / length)};
+}
+
+// Calls emit(a, b, c, face) for every triangle of the fan triangulation, in face order.
+template <typename Emit>
+void for_each_triangle(const Mesh& mesh, Emit&& emit) {
+  const MeshView view = mesh.view();
+  for (std::size_t f = 0; f < view.face_count(); ++f) {
+    const std::size_t begin = view.face_begin(f), end = view.face_end(f);
+    for (std::size_t k = begin + 1; k + 1 < end; ++k)
+      emit(mesh.positions[mesh.indices[begin]], mesh.positions[mesh.indices[k]], mesh.positions[mesh.indices[k + 1]], f);
+  }
+}
+
+std::string solid_name(const Mesh& mesh) {
+  if (mesh.comments.empty()) return "";
+  std::string name = mesh.comments.front();
+  std::replace_if(name.begin(), name.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
+  return name;
+}
+
+void write_binary(io::Writer& out, const Mesh& mesh, std::uint64_t triangles, const std::vector<std::uint16_t>& attributes) {
+  char header[first_record] = {};
+  if (!mesh.comments.empty()) {
+    const std::string& text = mesh.comments.front();
+    std::memcpy(header, text.data(), std::min(text.size(), header_size));
+  }
+  store_u32_le(header + header_size, static_cast<std::uint32_t>(triangles));
+  out.write_bytes(header, sizeof header);
+  std::string buffer;
+  buffer.reserve(1 << 16);
+  for_each_triangle(mesh, [&](const Vec3& a, const Vec3& b, const Vec3& c, std::size_t face) {
+    char record[record_size];
+    const Vec3 n = facet_normal(a, b, c);
+    const Vec3* vectors[4] = {&n, &a, &b, &c};
+    for (int v = 0; v < 4; ++v) {
+      store_float_le(record + 12 * v, vectors[v]->x);
+      store_float_le(record + 12 * v + 4, vectors[v]->y);
+      store_float_le(record + 12 * v + 8, vectors[v]->z);
+    }
+    store_u16_le(record + 48, attributes.empty() ? 0 : attributes[face]);
+    buffer.append(record, record_size);
+    if (buffer.size() >= (1 << 16) - record_size) {
+      out.write(buffer);
+      buffer.clear();
+    }
+  });
+  out.write(buffer);
+}
+
+void write_ascii(io::Writer& out, const Mesh& mesh) {
+  const std::string name = solid_name(mesh);
+  out.print("solid{}{}\n", name.empty() ? "" : " ", name);
+  auto vector = [&](const Vec3& v) {
+    out.number(v.x);
+    out.write(" ");
+    out.number(v.y);
+    out.write(" ");
+    out.number(v.z);
+    out.write("\n");
+  };
+  for_each_triangle(mesh, [&](const Vec3& a, const Vec3& b, const Vec3& c, std::size_t) {
+    out.write("facet normal ");
+    vector(facet_normal(a, b, c));
+    out.write("  outer loop\n");
+    for (const Vec3* corner : {&a, &b, &c}) {
+      out.write("    vertex ");
+      vector(*corner);
+    }
+    out.write("  endloop\nendfacet\n");
+  });
+  out.print("endsolid{}{}\n", name.empty() ? "" : " ", name);
+}
+
+}  // namespace
+
+namespace io {
+
+void write_stl(Writer& out, const Mesh& mesh, const WriteOptions& options) {
+  validate_for_stl(mesh);
+  const std::vector<std::uint16_t> attributes = attributes_of(mesh);
+  const MeshView view = mesh.view();
+  std::uint64_t triangles = 0;
+  for (std::size_t f = 0; f < view.face_count(); ++f) triangles += view.face_size(f) - 2;
+  if (options.stl_ascii) {
+    write_ascii(out, mesh);
+    return;
+  }
+  if (triangles > std::numeric_limits<std::uint32_t>::max()) write_error("more triangles than a binary STL can count");
+  write_binary(out, mesh, triangles, attributes);
+}
+
+}  // namespace io
+}  // namespace nk

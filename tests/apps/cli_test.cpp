@@ -1,0 +1,191 @@
+// The normalkit CLI end to end: exit codes, messages, outputs, no partial files.
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "normalkit/generate.hpp"
+#include "normalkit/io.hpp"
+#include "normalkit/normals.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+using ::testing::HasSubstr;
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out;  // stdout and stderr, merged
+};
+
+CliRun run_cli(const std::string& arguments) {
+  const std::string command = std::string(NK_CLI) + " " + arguments + " 2>&1";
+  CliRun run;
+  std::FILE* pipe = ::popen(command.c_str(), "r");
+  std::array<char, 4096> buffer{};
+  std::size_t got = 0;
+  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), got);
+  const int status = ::pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+void write_text(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
+
+class Cli : public ::testing::Test {
+ protected:
+  std::filesystem::path dir = nk::test::temp_dir("cli");
+  void TearDown() override { std::filesystem::remove_all(dir); }
+  std::string path(const std::string& name) const { return (dir / name).string(); }
+};
+
+TEST_F(Cli, NormalsOfAnIcosphereMatchTheLibraryForEveryWeighting) {
+  const nk::Mesh sphere = nk::icosphere(3);
+  nk::write_mesh(path("sphere.ply"), sphere);
+  for (const char* weighting : {"uniform", "angle", "area", "max", "inv-edge", "inv-sqrt-edge", "area-angle"}) {
+    const CliRun run = run_cli("normals " + path("sphere.ply") + " -o " + path("out.ply") + " --weighting " + weighting);
+    ASSERT_EQ(run.exit_code, 0) << run.out;
+    EXPECT_THAT(run.out, HasSubstr(std::string(weighting) + "-weighted normals"));
+    const nk::Mesh result = nk::read_mesh(path("out.ply"));
+    const auto expected = nk::vertex_normals(sphere.view(), {.weighting = nk::parse_weighting(weighting)});
+    ASSERT_EQ(result.normals.size(), expected.size());
+    for (std::size_t v = 0; v < expected.size(); ++v) ASSERT_EQ(result.normals[v], expected[v]) << weighting << " " << v;
+  }
+}
+
+TEST_F(Cli, OutputFormatFollowsTheExtension) {
+  nk::write_mesh(path("sphere.off"), nk::icosphere(1));
+  for (const char* extension : {".obj", ".ply", ".off"}) {
+    const CliRun run = run_cli("normals " + path("sphere.off") + " -o " + path(std::string("out") + extension));
+    ASSERT_EQ(run.exit_code, 0) << run.out;
+    const nk::Mesh result = nk::read_mesh(path(std::string("out") + extension));
+    EXPECT_EQ(result.vertex_count(), 42u) << extension;
+    EXPECT_EQ(result.face_count(), 80u) << extension;
+    EXPECT_FALSE(result.normals.empty()) << extension;
+  }
+}
+
+TEST_F(Cli, StatsReportCountsDiagnosticsAndPhaseTimes) {
+  // one zero-area triangle and an unused vertex
+  write_text(path("degenerate.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nv 5 5 5\nf 1 2 3\nf 1 2 4\n");
+  const CliRun run = run_cli("normals " + path("degenerate.obj") + " -o " + path("out.obj") + " --stats");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_THAT(run.out, HasSubstr("vertices            5"));
+  EXPECT_THAT(run.out, HasSubstr("faces               2"));
+  EXPECT_THAT(run.out, HasSubstr("degenerate faces    1"));
+  EXPECT_THAT(run.out, HasSubstr("isolated vertices   2"));  // vertex 4 (only in the zero-area face) and 5
+  EXPECT_THAT(run.out, HasSubstr("time read"));
+  EXPECT_THAT(run.out, HasSubstr("time normals"));
+  EXPECT_THAT(run.out, HasSubstr("time write"));
+}
+
+TEST_F(Cli, StrictTurnsDegenerateGeometryIntoExitCode2) {
+  write_text(path("degenerate.obj"), "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
+  const CliRun run = run_cli("normals " + path("degenerate.obj") + " -o " + path("out.obj") + " --strict");
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(run.out, HasSubstr("strict: 1 degenerate faces"));
+  EXPECT_FALSE(std::filesystem::exists(path("out.obj")));
+}
+
+TEST_F(Cli, MalformedInputExits2NamingFileAndLineAndWritesNothing) {
+  write_text(path("bad.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+  write_text(path("out.obj"), "previous content");
+  const CliRun run = run_cli("normals " + path("bad.obj") + " -o " + path("out.obj"));
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(run.out, HasSubstr("error: " + path("bad.obj") + ":4:"));
+  std::ifstream previous(path("out.obj"));
+  std::stringstream content;
+  content << previous.rdbuf();
+  EXPECT_EQ(content.str(), "previous content");  // untouched
+  for (const auto& entry : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+}
+
+TEST_F(Cli, MissingInputFileExits2) {
+  const CliRun run = run_cli("normals " + path("nope.ply") + " -o " + path("out.ply"));
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(run.out, HasSubstr("nope.ply: cannot open"));
+}
+
+TEST_F(Cli, UsageErrorsExit1) {
+  EXPECT_EQ(run_cli("").exit_code, 1);
+  EXPECT_EQ(run_cli("normals").exit_code, 1);
+  EXPECT_EQ(run_cli("frobnicate x").exit_code, 1);
+  const CliRun bad_weighting = run_cli("normals a.ply -o b.ply --weighting cotan");
+  EXPECT_EQ(bad_weighting.exit_code, 1);
+  EXPECT_THAT(bad_weighting.out, HasSubstr("cotan"));
+  EXPECT_EQ(run_cli("normals a.ply -o b.ply --threads 0").exit_code, 1);
+}
+
+TEST_F(Cli, UnknownOutputExtensionExits2BeforeReading) {
+  nk::write_mesh(path("sphere.ply"), nk::icosphere(1));
+  const CliRun run = run_cli("normals " + path("sphere.ply") + " -o " + path("out.xyz"));
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(run.out, HasSubstr("unknown mesh format '.xyz'"));
+}
+
+TEST_F(Cli, HelpForEverySubcommand) {
+  for (const char* command : {"--help", "normals --help", "info --help"}) {
+    const CliRun run = run_cli(command);
+    EXPECT_EQ(run.exit_code, 0) << command;
+    EXPECT_THAT(run.out, HasSubstr("Usage")) << command;
+  }
+  EXPECT_THAT(run_cli("normals --help").out, HasSubstr("--weighting"));
+}
+
+TEST_F(Cli, ThreadCountDoesNotChangeTheOutputBytes) {
+  nk::write_mesh(path("sphere.ply"), nk::icosphere(6));
+  ASSERT_EQ(run_cli("normals " + path("sphere.ply") + " -o " + path("one.ply") + " --threads 1").exit_code, 0);
+  ASSERT_EQ(run_cli("normals " + path("sphere.ply") + " -o " + path("two.ply") + " --threads 2").exit_code, 0);
+  std::ifstream one(path("one.ply"), std::ios::binary), two(path("two.ply"), std::ios::binary);
+  std::stringstream a, b;
+  a << one.rdbuf();
+  b << two.rdbuf();
+  EXPECT_EQ(a.str(), b.str());
+}
+
+TEST_F(Cli, InfoReportsTopology) {
+  // A unit cube as 6 quads, plus a separate triangle: 2 components, 3 boundary edges.
+  write_text(path("cube.obj"),
+             "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+             "v 5 5 5\nv 6 5 5\nv 5 6 5\n"
+             "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\nf 9 10 11\n");
+  const CliRun run = run_cli("info " + path("cube.obj"));
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_THAT(run.out, HasSubstr("vertices            11"));
+  EXPECT_THAT(run.out, HasSubstr("faces               7 (1 triangles, 6 polygons)"));
+  EXPECT_THAT(run.out, HasSubstr("edges               15"));
+  EXPECT_THAT(run.out, HasSubstr("boundary edges      3"));
+  EXPECT_THAT(run.out, HasSubstr("non-manifold edges  0"));
+  EXPECT_THAT(run.out, HasSubstr("inconsistently oriented edges 0"));
+  EXPECT_THAT(run.out, HasSubstr("connected components 2"));
+  EXPECT_THAT(run.out, HasSubstr("bounds              (0, 0, 0) .. (6, 6, 5)"));
+}
+
+TEST_F(Cli, InfoCountsNonManifoldAndFlippedEdges) {
+  // Three triangles on one edge (non-manifold), and a pair sharing an edge in the same direction.
+  write_text(path("fin.obj"),
+             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\n"
+             "v 3 0 0\nv 4 0 0\nv 3 1 0\nv 3 -1 0\n"
+             "f 1 2 3\nf 1 2 4\nf 1 2 5\nf 6 7 8\nf 6 7 9\n");
+  const CliRun run = run_cli("info " + path("fin.obj"));
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_THAT(run.out, HasSubstr("non-manifold edges  1"));
+  EXPECT_THAT(run.out, HasSubstr("inconsistently oriented edges 1"));
+  EXPECT_THAT(run.out, HasSubstr("connected components 2"));
+}
+
+TEST_F(Cli, DemoInputRunsWhenFetched) {
+  const std::filesystem::path bunny = std::filesystem::path(NK_SOURCE_DIR) / "build/data/bunny.obj";
+  if (!std::filesystem::exists(bunny)) GTEST_SKIP() << "demo input not fetched: " << bunny << " (scripts/setup.sh)";
+  const CliRun run = run_cli("normals " + bunny.string() + " -o " + path("bunny.ply") + " --stats");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const nk::Mesh result = nk::read_mesh(path("bunny.ply"));
+  ASSERT_EQ(result.normals.size(), result.vertex_count());
+  for (const nk::Vec3& n : result.normals) EXPECT_NEAR(n.x * n.x + n.y * n.y + n.z * n.z, 1.0, 1e-5);
+}
+
+}  // namespace

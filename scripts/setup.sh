@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${NK_BUILD_DIR:-build}
 
-packages=(cmake make g++ pkg-config ca-certificates curl
+packages=(cmake make g++ pkg-config libcgal-demo
           libtbb-dev libcli11-dev libfmt-dev libtinyobjloader-dev libmeshoptimizer-dev libfast-float-dev)
 if [ "${1:-}" = "--tests" ]; then
   packages+=(libgtest-dev libgmock-dev clang-14 libclang-rt-14-dev)
@@ -23,7 +23,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-scripts/fetch-bunny.sh "$build/data/bunny.obj"
+scripts/fetch-demo-mesh.sh "$build/data/bunny.off"
 
 tests=OFF
 [ "${1:-}" = "--tests" ] && tests=ON

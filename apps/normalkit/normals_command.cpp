@@ -333,6 +333,13 @@ void run_normals(const NormalsArguments& arguments) {
     summary.vertex = timings.run("normals", "computing normals", [&] { return vertex_normals(mesh.view(), normals, options); });
     mesh.normals = std::move(normals);
     mesh.normal_indices.clear();
+    if (!mesh.texcoord_indices.empty() && format_from_path(arguments.output) != FileFormat::Obj) {
+      // OBJ texcoords are per corner; PLY and OFF hold one per vertex. Split the vertices whose
+      // corners carry different texcoords (UV seams), so nothing is lost in the conversion.
+      std::vector<Vec3> corner_normals(mesh.indices.size());
+      for (std::size_t c = 0; c < corner_normals.size(); ++c) corner_normals[c] = mesh.normals[mesh.indices[c]];
+      timings.run("split", "splitting UV seams", [&] { mesh = split_vertices(std::move(mesh), corner_normals).mesh; });
+    }
   }
   timings.run("write", "writing " + arguments.output, [&] { write_mesh(arguments.output, mesh); });
   std::printf("%s: %zu vertices, %zu faces, %s -> %s\n", arguments.input.c_str(), mesh.vertex_count(), mesh.face_count(),

@@ -81,9 +81,7 @@ Bounds bounds_of(std::span<const Vec3> positions) {
 // --- hashing ------------------------------------------------------------------------------
 
 // A power of two at least twice `count`, so that linear probing stays short.
-std::size_t table_size_for(std::size_t count) {
-  return std::bit_ceil(std::max<std::size_t>(16, 2 * count));
-}
+std::size_t table_size_for(std::size_t count) { return std::bit_ceil(std::max<std::size_t>(16, 2 * count)); }
 
 // Mixes 64 bits into well-spread 64 bits (the finaliser of MurmurHash3 / splitmix64).
 std::uint64_t mix(std::uint64_t h) {
@@ -251,7 +249,10 @@ AxisPlace place_on_axis(double offset_from_min, double cell_size, double reach_i
 class Grid {
  public:
   Grid(std::size_t expected, const Bounds& bounds, double cell_size, double reach)
-      : bounds_(bounds), cell_size_(cell_size), reach_in_cells_(reach / cell_size), table_(table_size_for(expected), empty_slot) {}
+      : bounds_(bounds),
+        cell_size_(cell_size),
+        reach_in_cells_(reach / cell_size),
+        table_(table_size_for(expected), empty_slot) {}
 
   std::array<AxisPlace, 3> place_of(const Vec3& p) const {
     return {place_on_axis(double(p.x) - bounds_.min[0], cell_size_, reach_in_cells_),
@@ -404,9 +405,9 @@ void require_per_vertex(const Property& property, std::size_t vertex_count) {
   if (!property.is_list && property.values.size() != vertex_count)
     throw Error("apply_weld: vertex property '" + property.name + "' has " + std::to_string(property.values.size()) +
                 " values, but there are " + std::to_string(vertex_count) + " vertices");
-  if (property.is_list && (property.list_offsets.size() != vertex_count + 1 ||
-                           property.list_offsets.back() != property.values.size() ||
-                           !std::is_sorted(property.list_offsets.begin(), property.list_offsets.end())))
+  if (property.is_list &&
+      (property.list_offsets.size() != vertex_count + 1 || property.list_offsets.back() != property.values.size() ||
+       !std::is_sorted(property.list_offsets.begin(), property.list_offsets.end())))
     throw Error("apply_weld: vertex list property '" + property.name + "' does not hold one list per vertex");
 }
 
@@ -449,8 +450,9 @@ void apply_weld(const Weld& weld, Mesh& mesh) {
                 std::to_string(vertex_count) + " vertices");
   for (std::size_t corner = 0; corner < mesh.indices.size(); ++corner) {
     if (mesh.indices[corner] >= vertex_count)
-      throw Error("apply_weld: index of corner " + std::to_string(corner) + " is " + std::to_string(mesh.indices[corner]) +
-                  ", but there are " + std::to_string(vertex_count) + " vertices");
+      throw Error("apply_weld: index of corner " + std::to_string(corner) + " is " +
+                  std::to_string(mesh.indices[corner]) + ", but there are " + std::to_string(vertex_count) +
+                  " vertices");
   }
   for (const std::uint32_t old_vertex : weld.representatives) {
     if (old_vertex >= vertex_count) throw Error("apply_weld: representative out of range");

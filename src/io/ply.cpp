@@ -52,9 +52,9 @@ struct TypeSpelling {
   ScalarType type;
 };
 constexpr TypeSpelling type_spellings[] = {
-    {"char", "int8", ScalarType::Int8},     {"uchar", "uint8", ScalarType::UInt8},
-    {"short", "int16", ScalarType::Int16},  {"ushort", "uint16", ScalarType::UInt16},
-    {"int", "int32", ScalarType::Int32},    {"uint", "uint32", ScalarType::UInt32},
+    {"char", "int8", ScalarType::Int8},        {"uchar", "uint8", ScalarType::UInt8},
+    {"short", "int16", ScalarType::Int16},     {"ushort", "uint16", ScalarType::UInt16},
+    {"int", "int32", ScalarType::Int32},       {"uint", "uint32", ScalarType::UInt32},
     {"float", "float32", ScalarType::Float32}, {"double", "float64", ScalarType::Float64},
 };
 
@@ -74,13 +74,17 @@ std::string_view type_name(ScalarType type) {
 std::size_t size_of(ScalarType type) {
   switch (type) {
     case ScalarType::Int8:
-    case ScalarType::UInt8: return 1;
+    case ScalarType::UInt8:
+      return 1;
     case ScalarType::Int16:
-    case ScalarType::UInt16: return 2;
+    case ScalarType::UInt16:
+      return 2;
     case ScalarType::Int32:
     case ScalarType::UInt32:
-    case ScalarType::Float32: return 4;
-    case ScalarType::Float64: return 8;
+    case ScalarType::Float32:
+      return 4;
+    case ScalarType::Float64:
+      return 8;
   }
   return 0;
 }
@@ -89,21 +93,32 @@ bool is_integer(ScalarType type) { return type != ScalarType::Float32 && type !=
 
 double lowest_of(ScalarType type) {
   switch (type) {
-    case ScalarType::Int8: return -128;
-    case ScalarType::Int16: return -32768;
-    case ScalarType::Int32: return -2147483648.0;
-    default: return 0;
+    case ScalarType::Int8:
+      return -128;
+    case ScalarType::Int16:
+      return -32768;
+    case ScalarType::Int32:
+      return -2147483648.0;
+    default:
+      return 0;
   }
 }
 double highest_of(ScalarType type) {
   switch (type) {
-    case ScalarType::Int8: return 127;
-    case ScalarType::UInt8: return 255;
-    case ScalarType::Int16: return 32767;
-    case ScalarType::UInt16: return 65535;
-    case ScalarType::Int32: return 2147483647.0;
-    case ScalarType::UInt32: return 4294967295.0;
-    default: return std::numeric_limits<double>::max();
+    case ScalarType::Int8:
+      return 127;
+    case ScalarType::UInt8:
+      return 255;
+    case ScalarType::Int16:
+      return 32767;
+    case ScalarType::UInt16:
+      return 65535;
+    case ScalarType::Int32:
+      return 2147483647.0;
+    case ScalarType::UInt32:
+      return 4294967295.0;
+    default:
+      return std::numeric_limits<double>::max();
   }
 }
 
@@ -125,10 +140,22 @@ Unsigned byte_swapped(Unsigned bits) {
 
 template <std::size_t size>
 struct UnsignedOfSize;
-template <> struct UnsignedOfSize<1> { using Type = std::uint8_t; };
-template <> struct UnsignedOfSize<2> { using Type = std::uint16_t; };
-template <> struct UnsignedOfSize<4> { using Type = std::uint32_t; };
-template <> struct UnsignedOfSize<8> { using Type = std::uint64_t; };
+template <>
+struct UnsignedOfSize<1> {
+  using Type = std::uint8_t;
+};
+template <>
+struct UnsignedOfSize<2> {
+  using Type = std::uint16_t;
+};
+template <>
+struct UnsignedOfSize<4> {
+  using Type = std::uint32_t;
+};
+template <>
+struct UnsignedOfSize<8> {
+  using Type = std::uint64_t;
+};
 
 template <typename T>
 T load(const char* from, bool swap) {
@@ -150,14 +177,22 @@ void store(char* to, T value, bool swap) {
 // Every PLY scalar type converts to double exactly.
 double load_as_double(const char* from, ScalarType type, bool swap) {
   switch (type) {
-    case ScalarType::Int8: return load<std::int8_t>(from, swap);
-    case ScalarType::UInt8: return load<std::uint8_t>(from, swap);
-    case ScalarType::Int16: return load<std::int16_t>(from, swap);
-    case ScalarType::UInt16: return load<std::uint16_t>(from, swap);
-    case ScalarType::Int32: return load<std::int32_t>(from, swap);
-    case ScalarType::UInt32: return load<std::uint32_t>(from, swap);
-    case ScalarType::Float32: return load<float>(from, swap);
-    case ScalarType::Float64: return load<double>(from, swap);
+    case ScalarType::Int8:
+      return load<std::int8_t>(from, swap);
+    case ScalarType::UInt8:
+      return load<std::uint8_t>(from, swap);
+    case ScalarType::Int16:
+      return load<std::int16_t>(from, swap);
+    case ScalarType::UInt16:
+      return load<std::uint16_t>(from, swap);
+    case ScalarType::Int32:
+      return load<std::int32_t>(from, swap);
+    case ScalarType::UInt32:
+      return load<std::uint32_t>(from, swap);
+    case ScalarType::Float32:
+      return load<float>(from, swap);
+    case ScalarType::Float64:
+      return load<double>(from, swap);
   }
   return 0;
 }
@@ -165,14 +200,30 @@ double load_as_double(const char* from, ScalarType type, bool swap) {
 // `value` must fit `type` (checked by the writer's validation pass).
 void store_from_double(char* to, double value, ScalarType type, bool swap) {
   switch (type) {
-    case ScalarType::Int8: store(to, static_cast<std::int8_t>(value), swap); return;
-    case ScalarType::UInt8: store(to, static_cast<std::uint8_t>(value), swap); return;
-    case ScalarType::Int16: store(to, static_cast<std::int16_t>(value), swap); return;
-    case ScalarType::UInt16: store(to, static_cast<std::uint16_t>(value), swap); return;
-    case ScalarType::Int32: store(to, static_cast<std::int32_t>(value), swap); return;
-    case ScalarType::UInt32: store(to, static_cast<std::uint32_t>(value), swap); return;
-    case ScalarType::Float32: store(to, static_cast<float>(value), swap); return;
-    case ScalarType::Float64: store(to, value, swap); return;
+    case ScalarType::Int8:
+      store(to, static_cast<std::int8_t>(value), swap);
+      return;
+    case ScalarType::UInt8:
+      store(to, static_cast<std::uint8_t>(value), swap);
+      return;
+    case ScalarType::Int16:
+      store(to, static_cast<std::int16_t>(value), swap);
+      return;
+    case ScalarType::UInt16:
+      store(to, static_cast<std::uint16_t>(value), swap);
+      return;
+    case ScalarType::Int32:
+      store(to, static_cast<std::int32_t>(value), swap);
+      return;
+    case ScalarType::UInt32:
+      store(to, static_cast<std::uint32_t>(value), swap);
+      return;
+    case ScalarType::Float32:
+      store(to, static_cast<float>(value), swap);
+      return;
+    case ScalarType::Float64:
+      store(to, value, swap);
+      return;
   }
 }
 
@@ -180,9 +231,12 @@ enum class Encoding { Ascii, BinaryLittleEndian, BinaryBigEndian };
 
 std::string_view encoding_name(Encoding encoding) {
   switch (encoding) {
-    case Encoding::Ascii: return "ascii";
-    case Encoding::BinaryLittleEndian: return "binary_little_endian";
-    case Encoding::BinaryBigEndian: return "binary_big_endian";
+    case Encoding::Ascii:
+      return "ascii";
+    case Encoding::BinaryLittleEndian:
+      return "binary_little_endian";
+    case Encoding::BinaryBigEndian:
+      return "binary_big_endian";
   }
   return "?";
 }
@@ -388,7 +442,18 @@ class HeaderReader {
 
 // --- where each property goes -------------------------------------------------------------
 
-enum class Target : std::uint8_t { PositionX, PositionY, PositionZ, NormalX, NormalY, NormalZ, TexcoordU, TexcoordV, Indices, Column };
+enum class Target : std::uint8_t {
+  PositionX,
+  PositionY,
+  PositionZ,
+  NormalX,
+  NormalY,
+  NormalZ,
+  TexcoordU,
+  TexcoordV,
+  Indices,
+  Column
+};
 
 // The texture coordinate names PLY writers use, in order of preference.
 constexpr std::pair<std::string_view, std::string_view> texcoord_names[] = {
@@ -430,15 +495,24 @@ std::vector<Route> vertex_routes(const ElementDeclaration& element) {
   for (const PropertyDeclaration& property : element.properties) {
     const std::string_view name = property.name;
     Route route;
-    if (!property.is_list && name == "x") route.target = Target::PositionX;
-    else if (!property.is_list && name == "y") route.target = Target::PositionY;
-    else if (!property.is_list && name == "z") route.target = Target::PositionZ;
-    else if (normals && name == "nx") route.target = Target::NormalX;
-    else if (normals && name == "ny") route.target = Target::NormalY;
-    else if (normals && name == "nz") route.target = Target::NormalZ;
-    else if (texcoords && name == texcoords->first) route.target = Target::TexcoordU;
-    else if (texcoords && name == texcoords->second) route.target = Target::TexcoordV;
-    else route.column = columns++;
+    if (!property.is_list && name == "x")
+      route.target = Target::PositionX;
+    else if (!property.is_list && name == "y")
+      route.target = Target::PositionY;
+    else if (!property.is_list && name == "z")
+      route.target = Target::PositionZ;
+    else if (normals && name == "nx")
+      route.target = Target::NormalX;
+    else if (normals && name == "ny")
+      route.target = Target::NormalY;
+    else if (normals && name == "nz")
+      route.target = Target::NormalZ;
+    else if (texcoords && name == texcoords->first)
+      route.target = Target::TexcoordU;
+    else if (texcoords && name == texcoords->second)
+      route.target = Target::TexcoordV;
+    else
+      route.column = columns++;
     routes.push_back(route);
   }
   return routes;
@@ -490,11 +564,11 @@ void check_header(const Header& header, std::size_t file_size, const std::string
     if (element.name == "face") {
       for (const PropertyDeclaration& property : element.properties)
         if (property.is_list && is_index_list_name(property.name) && !is_integer(property.type))
-          io::fail_at_line(name, property.line, "face property '" + property.name + "' must be a list of an integer type");
-      const bool has_index_list = std::any_of(element.properties.begin(), element.properties.end(),
-                                              [](const PropertyDeclaration& property) {
-                                                return property.is_list && is_index_list_name(property.name);
-                                              });
+          io::fail_at_line(name, property.line,
+                           "face property '" + property.name + "' must be a list of an integer type");
+      const bool has_index_list = std::any_of(
+          element.properties.begin(), element.properties.end(),
+          [](const PropertyDeclaration& property) { return property.is_list && is_index_list_name(property.name); });
       if (!has_index_list) io::fail_at_line(name, element.line, "element 'face' has no vertex_indices list");
       if (element.count > std::numeric_limits<std::uint32_t>::max())
         io::fail_at_line(name, element.line, "more faces than 32-bit indices can number");
@@ -504,7 +578,8 @@ void check_header(const Header& header, std::size_t file_size, const std::string
   for (const char* axis : {"x", "y", "z"}) {
     const PropertyDeclaration* property = vertex->find(axis);
     if (!property) io::fail_at_line(name, vertex->line, fmt::format("element 'vertex' has no property '{}'", axis));
-    if (property->is_list) io::fail_at_line(name, property->line, fmt::format("vertex property '{}' must not be a list", axis));
+    if (property->is_list)
+      io::fail_at_line(name, property->line, fmt::format("vertex property '{}' must not be a list", axis));
   }
   if (vertex->count > std::numeric_limits<std::uint32_t>::max())
     io::fail_at_line(name, vertex->line, "more vertices than 32-bit indices can number");
@@ -518,11 +593,13 @@ void check_header(const Header& header, std::size_t file_size, const std::string
   for (const ElementDeclaration& element : header.elements) {
     const std::uint64_t smallest = ascii ? element.smallest_ascii_size() : element.smallest_binary_size();
     const std::uint64_t this_element = saturating_multiply(element.count, smallest);
-    needed = std::min(std::numeric_limits<std::uint64_t>::max() / 2, needed) + std::min(std::numeric_limits<std::uint64_t>::max() / 2, this_element);
+    needed = std::min(std::numeric_limits<std::uint64_t>::max() / 2, needed) +
+             std::min(std::numeric_limits<std::uint64_t>::max() / 2, this_element);
     if ((ascii ? needed - std::min<std::uint64_t>(needed, 1) : needed) > body_size)
-      io::fail_at_line(name, element.line,
-                       fmt::format("element '{}' declares {} entries, but the {} bytes after the header cannot hold them",
-                                   element.name, element.count, body_size));
+      io::fail_at_line(
+          name, element.line,
+          fmt::format("element '{}' declares {} entries, but the {} bytes after the header cannot hold them",
+                      element.name, element.count, body_size));
   }
 }
 
@@ -564,10 +641,12 @@ class AsciiSource {
       result = std::from_chars(begin, end, integer);
       value = static_cast<double>(integer);
       if (result.ec == std::errc() && result.ptr == end && !fits(value, type))
-        fail(fmt::format("{}, property '{}': {} is out of range for {}", place.describe(), property.name, word, type_name(type)));
+        fail(fmt::format("{}, property '{}': {} is out of range for {}", place.describe(), property.name, word,
+                         type_name(type)));
     }
     if (result.ec == std::errc::result_out_of_range)
-      fail(fmt::format("{}, property '{}': {} is out of range for {}", place.describe(), property.name, quoted(word), type_name(type)));
+      fail(fmt::format("{}, property '{}': {} is out of range for {}", place.describe(), property.name, quoted(word),
+                       type_name(type)));
     if (result.ec != std::errc() || result.ptr != end)
       fail(fmt::format("{}, property '{}': {} is not {}", place.describe(), property.name, quoted(word),
                        is_integer(type) ? "an integer" : "a number"));
@@ -638,7 +717,8 @@ class BinarySource {
   double scalar(ScalarType type, const PropertyDeclaration&) {
     const std::size_t size = size_of(type);
     value_position_ = position_;
-    if (bytes_.size() - position_ < size) fail(fmt::format("file ends inside {} of {}", place.describe(), place.element->count));
+    if (bytes_.size() - position_ < size)
+      fail(fmt::format("file ends inside {} of {}", place.describe(), place.element->count));
     const double value = load_as_double(bytes_.data() + position_, type, swap_);
     position_ += size;
     return value;
@@ -725,22 +805,48 @@ void read_element_values(Source& source, ElementFill& fill, Mesh& mesh, std::uin
         }
         const std::uint64_t count = source.list_count(property);
         if (column.values.size() + count > std::numeric_limits<std::uint32_t>::max())
-          source.fail(fmt::format("list property '{}' holds more values than 32-bit offsets can number", property.name));
+          source.fail(
+              fmt::format("list property '{}' holds more values than 32-bit offsets can number", property.name));
         for (std::uint64_t k = 0; k < count; ++k) column.values.push_back(source.scalar(property.type, property));
         column.list_offsets.push_back(static_cast<std::uint32_t>(column.values.size()));
         continue;
       }
       const auto value = static_cast<float>(source.scalar(property.type, property));
       switch (route.target) {
-        case Target::PositionX: require_finite(value, "x", i, source); mesh.positions[i].x = value; break;
-        case Target::PositionY: require_finite(value, "y", i, source); mesh.positions[i].y = value; break;
-        case Target::PositionZ: require_finite(value, "z", i, source); mesh.positions[i].z = value; break;
-        case Target::NormalX: require_finite(value, "nx", i, source); mesh.normals[i].x = value; break;
-        case Target::NormalY: require_finite(value, "ny", i, source); mesh.normals[i].y = value; break;
-        case Target::NormalZ: require_finite(value, "nz", i, source); mesh.normals[i].z = value; break;
-        case Target::TexcoordU: require_finite(value, property.name.c_str(), i, source); mesh.texcoords[i].x = value; break;
-        case Target::TexcoordV: require_finite(value, property.name.c_str(), i, source); mesh.texcoords[i].y = value; break;
-        default: break;
+        case Target::PositionX:
+          require_finite(value, "x", i, source);
+          mesh.positions[i].x = value;
+          break;
+        case Target::PositionY:
+          require_finite(value, "y", i, source);
+          mesh.positions[i].y = value;
+          break;
+        case Target::PositionZ:
+          require_finite(value, "z", i, source);
+          mesh.positions[i].z = value;
+          break;
+        case Target::NormalX:
+          require_finite(value, "nx", i, source);
+          mesh.normals[i].x = value;
+          break;
+        case Target::NormalY:
+          require_finite(value, "ny", i, source);
+          mesh.normals[i].y = value;
+          break;
+        case Target::NormalZ:
+          require_finite(value, "nz", i, source);
+          mesh.normals[i].z = value;
+          break;
+        case Target::TexcoordU:
+          require_finite(value, property.name.c_str(), i, source);
+          mesh.texcoords[i].x = value;
+          break;
+        case Target::TexcoordV:
+          require_finite(value, property.name.c_str(), i, source);
+          mesh.texcoords[i].y = value;
+          break;
+        default:
+          break;
       }
     }
   }
@@ -753,16 +859,33 @@ void copy_column(const char* base, std::size_t stride, std::size_t count, bool s
 }
 
 template <typename Put>
-void copy_column_of_type(ScalarType type, const char* base, std::size_t stride, std::size_t count, bool swap, Put&& put) {
+void copy_column_of_type(ScalarType type, const char* base, std::size_t stride, std::size_t count, bool swap,
+                         Put&& put) {
   switch (type) {
-    case ScalarType::Int8: copy_column<std::int8_t>(base, stride, count, swap, put); return;
-    case ScalarType::UInt8: copy_column<std::uint8_t>(base, stride, count, swap, put); return;
-    case ScalarType::Int16: copy_column<std::int16_t>(base, stride, count, swap, put); return;
-    case ScalarType::UInt16: copy_column<std::uint16_t>(base, stride, count, swap, put); return;
-    case ScalarType::Int32: copy_column<std::int32_t>(base, stride, count, swap, put); return;
-    case ScalarType::UInt32: copy_column<std::uint32_t>(base, stride, count, swap, put); return;
-    case ScalarType::Float32: copy_column<float>(base, stride, count, swap, put); return;
-    case ScalarType::Float64: copy_column<double>(base, stride, count, swap, put); return;
+    case ScalarType::Int8:
+      copy_column<std::int8_t>(base, stride, count, swap, put);
+      return;
+    case ScalarType::UInt8:
+      copy_column<std::uint8_t>(base, stride, count, swap, put);
+      return;
+    case ScalarType::Int16:
+      copy_column<std::int16_t>(base, stride, count, swap, put);
+      return;
+    case ScalarType::UInt16:
+      copy_column<std::uint16_t>(base, stride, count, swap, put);
+      return;
+    case ScalarType::Int32:
+      copy_column<std::int32_t>(base, stride, count, swap, put);
+      return;
+    case ScalarType::UInt32:
+      copy_column<std::uint32_t>(base, stride, count, swap, put);
+      return;
+    case ScalarType::Float32:
+      copy_column<float>(base, stride, count, swap, put);
+      return;
+    case ScalarType::Float64:
+      copy_column<double>(base, stride, count, swap, put);
+      return;
   }
 }
 
@@ -794,11 +917,13 @@ bool read_fixed_element(BinarySource& source, ElementFill& fill, Mesh& mesh) {
     for (std::size_t p = 0; p + 2 < element.properties.size(); ++p) {
       if (fill.routes[p].target == Target::PositionX && fill.routes[p + 1].target == Target::PositionY &&
           fill.routes[p + 2].target == Target::PositionZ && element.properties[p].type == ScalarType::Float32 &&
-          element.properties[p + 1].type == ScalarType::Float32 && element.properties[p + 2].type == ScalarType::Float32) {
+          element.properties[p + 1].type == ScalarType::Float32 &&
+          element.properties[p + 2].type == ScalarType::Float32) {
         if (stride == sizeof(Vec3)) {
           if (count > 0) std::memcpy(mesh.positions.data(), base, count * sizeof(Vec3));
         } else {
-          for (std::size_t i = 0; i < count; ++i) std::memcpy(&mesh.positions[i], base + i * stride + offsets[p], sizeof(Vec3));
+          for (std::size_t i = 0; i < count; ++i)
+            std::memcpy(&mesh.positions[i], base + i * stride + offsets[p], sizeof(Vec3));
         }
         xyz_done = p + 1;
       }
@@ -815,27 +940,55 @@ bool read_fixed_element(BinarySource& source, ElementFill& fill, Mesh& mesh) {
       return [&, member](std::size_t i, auto value) { member(i) = static_cast<float>(value); };
     };
     switch (route.target) {
-      case Target::PositionX: copy_column_of_type(type, column_base, stride, count, swap, into_float([&](std::size_t i) -> float& { return mesh.positions[i].x; })); break;
-      case Target::PositionY: copy_column_of_type(type, column_base, stride, count, swap, into_float([&](std::size_t i) -> float& { return mesh.positions[i].y; })); break;
-      case Target::PositionZ: copy_column_of_type(type, column_base, stride, count, swap, into_float([&](std::size_t i) -> float& { return mesh.positions[i].z; })); break;
-      case Target::NormalX: copy_column_of_type(type, column_base, stride, count, swap, into_float([&](std::size_t i) -> float& { return mesh.normals[i].x; })); break;
-      case Target::NormalY: copy_column_of_type(type, column_base, stride, count, swap, into_float([&](std::size_t i) -> float& { return mesh.normals[i].y; })); break;
-      case Target::NormalZ: copy_column_of_type(type, column_base, stride, count, swap, into_float([&](std::size_t i) -> float& { return mesh.normals[i].z; })); break;
-      case Target::TexcoordU: copy_column_of_type(type, column_base, stride, count, swap, into_float([&](std::size_t i) -> float& { return mesh.texcoords[i].x; })); break;
-      case Target::TexcoordV: copy_column_of_type(type, column_base, stride, count, swap, into_float([&](std::size_t i) -> float& { return mesh.texcoords[i].y; })); break;
+      case Target::PositionX:
+        copy_column_of_type(type, column_base, stride, count, swap,
+                            into_float([&](std::size_t i) -> float& { return mesh.positions[i].x; }));
+        break;
+      case Target::PositionY:
+        copy_column_of_type(type, column_base, stride, count, swap,
+                            into_float([&](std::size_t i) -> float& { return mesh.positions[i].y; }));
+        break;
+      case Target::PositionZ:
+        copy_column_of_type(type, column_base, stride, count, swap,
+                            into_float([&](std::size_t i) -> float& { return mesh.positions[i].z; }));
+        break;
+      case Target::NormalX:
+        copy_column_of_type(type, column_base, stride, count, swap,
+                            into_float([&](std::size_t i) -> float& { return mesh.normals[i].x; }));
+        break;
+      case Target::NormalY:
+        copy_column_of_type(type, column_base, stride, count, swap,
+                            into_float([&](std::size_t i) -> float& { return mesh.normals[i].y; }));
+        break;
+      case Target::NormalZ:
+        copy_column_of_type(type, column_base, stride, count, swap,
+                            into_float([&](std::size_t i) -> float& { return mesh.normals[i].z; }));
+        break;
+      case Target::TexcoordU:
+        copy_column_of_type(type, column_base, stride, count, swap,
+                            into_float([&](std::size_t i) -> float& { return mesh.texcoords[i].x; }));
+        break;
+      case Target::TexcoordV:
+        copy_column_of_type(type, column_base, stride, count, swap,
+                            into_float([&](std::size_t i) -> float& { return mesh.texcoords[i].y; }));
+        break;
       case Target::Column: {
         std::vector<double>& values = fill.columns[route.column].values;
-        copy_column_of_type(type, column_base, stride, count, swap, [&](std::size_t i, auto value) { values[i] = static_cast<double>(value); });
+        copy_column_of_type(type, column_base, stride, count, swap,
+                            [&](std::size_t i, auto value) { values[i] = static_cast<double>(value); });
         break;
       }
-      case Target::Indices: break;
+      case Target::Indices:
+        break;
     }
   }
   if (fill.kind == ElementFill::Kind::Vertex) {
     auto all_finite = [](const auto& array) {
       return std::all_of(array.begin(), array.end(), [](const auto& v) {
-        if constexpr (requires { v.z; }) return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
-        else return std::isfinite(v.x) && std::isfinite(v.y);
+        if constexpr (requires { v.z; })
+          return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+        else
+          return std::isfinite(v.x) && std::isfinite(v.y);
       });
     };
     finite = all_finite(mesh.positions) && all_finite(mesh.normals) && all_finite(mesh.texcoords);
@@ -918,7 +1071,9 @@ ElementFill make_fill(const ElementDeclaration& element, Mesh& mesh) {
 void finish_element(ElementFill& fill, Mesh& mesh, std::vector<std::uint32_t>& face_offsets) {
   const ElementDeclaration& element = *fill.declaration;
   switch (fill.kind) {
-    case ElementFill::Kind::Vertex: mesh.vertex_properties = std::move(fill.columns); break;
+    case ElementFill::Kind::Vertex:
+      mesh.vertex_properties = std::move(fill.columns);
+      break;
     case ElementFill::Kind::Face: {
       mesh.face_properties = std::move(fill.columns);
       // Offsets are kept only when some face is not a triangle.
@@ -945,8 +1100,10 @@ void read_body(Source& source, const Header& header, Mesh& mesh) {
     std::vector<std::uint32_t> face_offsets;
     bool done = false;
     if constexpr (std::is_same_v<Source, BinarySource>) {
-      if (fill.kind == ElementFill::Kind::Face) done = read_triangles(source, fill, mesh, vertex_count);
-      else if (all_scalars(element)) done = read_fixed_element(source, fill, mesh);
+      if (fill.kind == ElementFill::Kind::Face)
+        done = read_triangles(source, fill, mesh, vertex_count);
+      else if (all_scalars(element))
+        done = read_fixed_element(source, fill, mesh);
     }
     if (fill.kind == ElementFill::Kind::Face && !done) {
       face_offsets.reserve(element.count + 1);
@@ -1006,7 +1163,18 @@ Mesh read_ply(std::string_view bytes, const std::string& name) {
 // ==========================================================================================
 namespace {
 
-enum class Source : std::uint8_t { PositionX, PositionY, PositionZ, NormalX, NormalY, NormalZ, TexcoordU, TexcoordV, Indices, Values };
+enum class Source : std::uint8_t {
+  PositionX,
+  PositionY,
+  PositionZ,
+  NormalX,
+  NormalY,
+  NormalZ,
+  TexcoordU,
+  TexcoordV,
+  Indices,
+  Values
+};
 
 struct OutputColumn {
   std::string name;
@@ -1061,8 +1229,10 @@ std::vector<OutputColumn> vertex_columns(const Mesh& mesh) {
     columns.push_back(scalar("nz", float_type_or_default(find_layout(layout, "nz")), Source::NormalZ));
   };
   auto add_texcoords = [&] {
-    columns.push_back(scalar(texcoord_names_out.first, float_type_or_default(find_layout(layout, texcoord_names_out.first)), Source::TexcoordU));
-    columns.push_back(scalar(texcoord_names_out.second, float_type_or_default(find_layout(layout, texcoord_names_out.second)), Source::TexcoordV));
+    columns.push_back(scalar(texcoord_names_out.first,
+                             float_type_or_default(find_layout(layout, texcoord_names_out.first)), Source::TexcoordU));
+    columns.push_back(scalar(texcoord_names_out.second,
+                             float_type_or_default(find_layout(layout, texcoord_names_out.second)), Source::TexcoordV));
   };
 
   const bool layout_has_xyz = find_layout(layout, "x") && find_layout(layout, "y") && find_layout(layout, "z");
@@ -1073,7 +1243,9 @@ std::vector<OutputColumn> vertex_columns(const Mesh& mesh) {
       const std::string_view name = declared.name;
       if (!declared.is_list && (name == "x" || name == "y" || name == "z")) {
         columns.push_back(scalar(name, float_type_or_default(&declared),
-                                 name == "x" ? Source::PositionX : name == "y" ? Source::PositionY : Source::PositionZ));
+                                 name == "x"   ? Source::PositionX
+                                 : name == "y" ? Source::PositionY
+                                               : Source::PositionZ));
         // Normals new to this mesh go right after z, texcoords after them.
         if (name == "z" && !layout_has_normals && !normals_done) {
           add_normals();
@@ -1084,8 +1256,11 @@ std::vector<OutputColumn> vertex_columns(const Mesh& mesh) {
           texcoords_done = true;
         }
       } else if (layout_has_normals && (name == "nx" || name == "ny" || name == "nz")) {
-        if (normals) columns.push_back(scalar(name, float_type_or_default(&declared),
-                                              name == "nx" ? Source::NormalX : name == "ny" ? Source::NormalY : Source::NormalZ));
+        if (normals)
+          columns.push_back(scalar(name, float_type_or_default(&declared),
+                                   name == "nx"   ? Source::NormalX
+                                   : name == "ny" ? Source::NormalY
+                                                  : Source::NormalZ));
         if (name == "nz") {
           normals_done = true;
           if (!layout_texcoords && !texcoords_done) {
@@ -1094,7 +1269,9 @@ std::vector<OutputColumn> vertex_columns(const Mesh& mesh) {
           }
         }
       } else if (layout_texcoords && (name == layout_texcoords->first || name == layout_texcoords->second)) {
-        if (texcoords) columns.push_back(scalar(name, float_type_or_default(&declared), name == layout_texcoords->first ? Source::TexcoordU : Source::TexcoordV));
+        if (texcoords)
+          columns.push_back(scalar(name, float_type_or_default(&declared),
+                                   name == layout_texcoords->first ? Source::TexcoordU : Source::TexcoordV));
         texcoords_done = texcoords_done || name == layout_texcoords->second;
       } else if (const Property* property = take_property(name)) {
         OutputColumn column = scalar(name, property->type, Source::Values);
@@ -1212,8 +1389,9 @@ void require_values(const Property& property, std::size_t count, std::string_vie
       write_error(fmt::format("{} list property '{}' has a non-integer count type", element, property.name));
     for (std::size_t i = 0; i < count; ++i)
       if (!fits(double(offsets[i + 1] - offsets[i]), property.list_count_type))
-        write_error(fmt::format("list {} of {} property '{}' has {} items, more than its count type {} holds", i, element,
-                                property.name, offsets[i + 1] - offsets[i], type_name(property.list_count_type)));
+        write_error(fmt::format("list {} of {} property '{}' has {} items, more than its count type {} holds", i,
+                                element, property.name, offsets[i + 1] - offsets[i],
+                                type_name(property.list_count_type)));
   }
   for (std::size_t i = 0; i < property.values.size(); ++i)
     if (!fits(property.values[i], property.type))
@@ -1230,13 +1408,15 @@ void validate_for_ply(const Mesh& mesh) {
       write_error(fmt::format("position of vertex {} is not finite ({}, {}, {})", v, p.x, p.y, p.z));
   }
   if (!mesh.normal_indices.empty())
-    write_error("the mesh has per-corner normals (normal_indices), but PLY stores one normal per vertex: "
-                "split vertices first (nk::split_vertices) so that each vertex has one normal");
+    write_error(
+        "the mesh has per-corner normals (normal_indices), but PLY stores one normal per vertex: "
+        "split vertices first (nk::split_vertices) so that each vertex has one normal");
   if (!mesh.normals.empty() && mesh.normals.size() != vertex_count)
     write_error(fmt::format("the mesh has {} normals for {} vertices", mesh.normals.size(), vertex_count));
   if (!mesh.texcoord_indices.empty())
-    write_error("the mesh has per-corner texcoords (texcoord_indices), but PLY stores one texcoord per vertex: "
-                "split vertices first (nk::split_vertices) so that each vertex has one texcoord");
+    write_error(
+        "the mesh has per-corner texcoords (texcoord_indices), but PLY stores one texcoord per vertex: "
+        "split vertices first (nk::split_vertices) so that each vertex has one texcoord");
   if (!mesh.texcoords.empty() && mesh.texcoords.size() != vertex_count)
     write_error(fmt::format("the mesh has {} texcoords for {} vertices", mesh.texcoords.size(), vertex_count));
   const std::size_t face_count = mesh.face_count();
@@ -1252,7 +1432,8 @@ void validate_for_ply(const Mesh& mesh) {
   }
   for (std::size_t corner = 0; corner < mesh.indices.size(); ++corner)
     if (mesh.indices[corner] >= vertex_count)
-      write_error(fmt::format("index of corner {} is {}, but there are {} vertices", corner, mesh.indices[corner], vertex_count));
+      write_error(fmt::format("index of corner {} is {}, but there are {} vertices", corner, mesh.indices[corner],
+                              vertex_count));
   for (const Property& property : mesh.vertex_properties) require_values(property, vertex_count, "vertex");
   for (const Property& property : mesh.face_properties) require_values(property, face_count, "face");
   for (const ExtraElement& element : mesh.extra_elements) {
@@ -1280,10 +1461,14 @@ struct OutputElement {
 
 Encoding output_encoding(const Mesh& mesh, const WriteOptions& options) {
   switch (options.ply_encoding) {
-    case PlyEncoding::Ascii: return Encoding::Ascii;
-    case PlyEncoding::BinaryLittleEndian: return Encoding::BinaryLittleEndian;
-    case PlyEncoding::BinaryBigEndian: return Encoding::BinaryBigEndian;
-    case PlyEncoding::SameAsInput: break;
+    case PlyEncoding::Ascii:
+      return Encoding::Ascii;
+    case PlyEncoding::BinaryLittleEndian:
+      return Encoding::BinaryLittleEndian;
+    case PlyEncoding::BinaryBigEndian:
+      return Encoding::BinaryBigEndian;
+    case PlyEncoding::SameAsInput:
+      break;
   }
   if (mesh.source_encoding == "ascii") return Encoding::Ascii;
   if (mesh.source_encoding == "binary_big_endian") return Encoding::BinaryBigEndian;
@@ -1296,7 +1481,8 @@ void write_text_lines(io::Writer& out, std::string_view keyword, const std::vect
     std::size_t begin = 0;
     while (true) {
       const std::size_t end = text.find('\n', begin);
-      std::string_view line = std::string_view(text).substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+      std::string_view line =
+          std::string_view(text).substr(begin, end == std::string::npos ? std::string::npos : end - begin);
       if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
       out.print("{}{}{}\n", keyword, line.empty() ? "" : " ", line);
       if (end == std::string::npos) break;
@@ -1323,16 +1509,26 @@ void write_header(io::Writer& out, const Mesh& mesh, Encoding encoding, const st
 
 double scalar_value(const Mesh& mesh, const OutputColumn& column, std::size_t i) {
   switch (column.source) {
-    case Source::PositionX: return mesh.positions[i].x;
-    case Source::PositionY: return mesh.positions[i].y;
-    case Source::PositionZ: return mesh.positions[i].z;
-    case Source::NormalX: return mesh.normals[i].x;
-    case Source::NormalY: return mesh.normals[i].y;
-    case Source::NormalZ: return mesh.normals[i].z;
-    case Source::TexcoordU: return mesh.texcoords[i].x;
-    case Source::TexcoordV: return mesh.texcoords[i].y;
-    case Source::Values: return column.property->values[i];
-    case Source::Indices: break;
+    case Source::PositionX:
+      return mesh.positions[i].x;
+    case Source::PositionY:
+      return mesh.positions[i].y;
+    case Source::PositionZ:
+      return mesh.positions[i].z;
+    case Source::NormalX:
+      return mesh.normals[i].x;
+    case Source::NormalY:
+      return mesh.normals[i].y;
+    case Source::NormalZ:
+      return mesh.normals[i].z;
+    case Source::TexcoordU:
+      return mesh.texcoords[i].x;
+    case Source::TexcoordV:
+      return mesh.texcoords[i].y;
+    case Source::Values:
+      return column.property->values[i];
+    case Source::Indices:
+      break;
   }
   return 0;
 }
@@ -1431,7 +1627,8 @@ void write_ply(Writer& out, const Mesh& mesh, const WriteOptions& options) {
   std::vector<OutputElement> elements;
   bool vertex_done = false, face_done = false;
   std::vector<bool> extra_done(mesh.extra_elements.size(), false);
-  const bool write_faces = view.face_count() > 0 || std::count(mesh.ply_element_order.begin(), mesh.ply_element_order.end(), "face") > 0;
+  const bool write_faces =
+      view.face_count() > 0 || std::count(mesh.ply_element_order.begin(), mesh.ply_element_order.end(), "face") > 0;
   for (const std::string& name : mesh.ply_element_order) {
     if (name == "vertex" && !vertex_done) {
       elements.push_back({"vertex", mesh.positions.size(), vertex});
@@ -1450,11 +1647,14 @@ void write_ply(Writer& out, const Mesh& mesh, const WriteOptions& options) {
   }
   if (!vertex_done) elements.insert(elements.begin(), OutputElement{"vertex", mesh.positions.size(), vertex});
   if (!face_done && write_faces) {
-    const auto after_vertex = std::find_if(elements.begin(), elements.end(), [](const OutputElement& e) { return e.name == "vertex"; });
+    const auto after_vertex =
+        std::find_if(elements.begin(), elements.end(), [](const OutputElement& e) { return e.name == "vertex"; });
     elements.insert(after_vertex + 1, OutputElement{"face", view.face_count(), face});
   }
   for (std::size_t e = 0; e < mesh.extra_elements.size(); ++e)
-    if (!extra_done[e]) elements.push_back(OutputElement{mesh.extra_elements[e].name, mesh.extra_elements[e].count, extra_columns(mesh.extra_elements[e])});
+    if (!extra_done[e])
+      elements.push_back(OutputElement{mesh.extra_elements[e].name, mesh.extra_elements[e].count,
+                                       extra_columns(mesh.extra_elements[e])});
 
   const Encoding encoding = output_encoding(mesh, options);
   write_header(out, mesh, encoding, elements);

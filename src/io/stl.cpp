@@ -234,7 +234,8 @@ class AsciiReader {
     if (begin != end && *begin == '+') ++begin;
     float value = 0;
     const auto [stop, error] = std::from_chars(begin, end, value);
-    if (error == std::errc::result_out_of_range) fail(fmt::format("{} {} is out of range for a float", what, quoted(text)));
+    if (error == std::errc::result_out_of_range)
+      fail(fmt::format("{} {} is out of range for a float", what, quoted(text)));
     if (error != std::errc() || stop != end) fail(fmt::format("expected a number ({}), found {}", what, quoted(text)));
     return value;
   }
@@ -248,7 +249,8 @@ class AsciiReader {
         rest_of_line();  // the repeated name, if any
         return;
       }
-      if (!equals_ignoring_case(keyword, "facet")) fail(fmt::format("expected 'facet' or 'endsolid', found {}", quoted(keyword)));
+      if (!equals_ignoring_case(keyword, "facet"))
+        fail(fmt::format("expected 'facet' or 'endsolid', found {}", quoted(keyword)));
       read_facet();
     }
   }
@@ -263,7 +265,8 @@ class AsciiReader {
     while (true) {
       const std::string_view keyword = word("endloop");
       if (equals_ignoring_case(keyword, "endloop")) break;
-      if (!equals_ignoring_case(keyword, "vertex")) fail(fmt::format("expected 'vertex' or 'endloop', found {}", quoted(keyword)));
+      if (!equals_ignoring_case(keyword, "vertex"))
+        fail(fmt::format("expected 'vertex' or 'endloop', found {}", quoted(keyword)));
       if (corners == 3) fail(fmt::format("facet {} has more than 3 vertices (STL facets are triangles)", facet_));
       const std::size_t vertex_line = line_;
       Vec3 p;
@@ -271,8 +274,9 @@ class AsciiReader {
       p.y = number("vertex y");
       p.z = number("vertex z");
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-        io::fail_at_line(name_, vertex_line,
-                         fmt::format("vertex {} of facet {} is not finite ({}, {}, {})", corners, facet_, p.x, p.y, p.z));
+        io::fail_at_line(
+            name_, vertex_line,
+            fmt::format("vertex {} of facet {} is not finite ({}, {}, {})", corners, facet_, p.x, p.y, p.z));
       soup_.corners.push_back(p);
       ++corners;
     }
@@ -362,7 +366,8 @@ void validate_for_stl(const Mesh& mesh) {
   }
   for (std::size_t corner = 0; corner < mesh.indices.size(); ++corner)
     if (mesh.indices[corner] >= vertex_count)
-      write_error(fmt::format("index of corner {} is {}, but there are {} vertices", corner, mesh.indices[corner], vertex_count));
+      write_error(fmt::format("index of corner {} is {}, but there are {} vertices", corner, mesh.indices[corner],
+                              vertex_count));
 }
 
 // The per-face attribute words, or empty when the mesh has no usable "attribute" property.
@@ -370,7 +375,8 @@ std::vector<std::uint16_t> attributes_of(const Mesh& mesh) {
   for (const Property& property : mesh.face_properties) {
     if (property.name != "attribute" || property.is_list) continue;
     if (property.values.size() != mesh.face_count())
-      write_error(fmt::format("face property 'attribute' has {} values for {} faces", property.values.size(), mesh.face_count()));
+      write_error(fmt::format("face property 'attribute' has {} values for {} faces", property.values.size(),
+                              mesh.face_count()));
     std::vector<std::uint16_t> attributes;
     attributes.reserve(property.values.size());
     for (std::size_t f = 0; f < property.values.size(); ++f) {
@@ -400,18 +406,21 @@ void for_each_triangle(const Mesh& mesh, Emit&& emit) {
   for (std::size_t f = 0; f < view.face_count(); ++f) {
     const std::size_t begin = view.face_begin(f), end = view.face_end(f);
     for (std::size_t k = begin + 1; k + 1 < end; ++k)
-      emit(mesh.positions[mesh.indices[begin]], mesh.positions[mesh.indices[k]], mesh.positions[mesh.indices[k + 1]], f);
+      emit(mesh.positions[mesh.indices[begin]], mesh.positions[mesh.indices[k]], mesh.positions[mesh.indices[k + 1]],
+           f);
   }
 }
 
 std::string solid_name(const Mesh& mesh) {
   if (mesh.comments.empty()) return "";
   std::string name = mesh.comments.front();
-  std::replace_if(name.begin(), name.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
+  std::replace_if(
+      name.begin(), name.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
   return name;
 }
 
-void write_binary(io::Writer& out, const Mesh& mesh, std::uint64_t triangles, const std::vector<std::uint16_t>& attributes) {
+void write_binary(io::Writer& out, const Mesh& mesh, std::uint64_t triangles,
+                  const std::vector<std::uint16_t>& attributes) {
   char header[first_record] = {};
   if (!mesh.comments.empty()) {
     const std::string& text = mesh.comments.front();

@@ -179,13 +179,33 @@ TEST_F(Cli, InfoCountsNonManifoldAndFlippedEdges) {
 }
 
 TEST_F(Cli, DemoInputRunsWhenFetched) {
-  const std::filesystem::path bunny = std::filesystem::path(NK_SOURCE_DIR) / "build/data/bunny.obj";
+  const std::filesystem::path bunny = std::filesystem::path(NK_SOURCE_DIR) / "build/data/bunny.off";
   if (!std::filesystem::exists(bunny)) GTEST_SKIP() << "demo input not fetched: " << bunny << " (scripts/setup.sh)";
   const CliRun run = run_cli("normals " + bunny.string() + " -o " + path("bunny.ply") + " --stats");
   ASSERT_EQ(run.exit_code, 0) << run.out;
   const nk::Mesh result = nk::read_mesh(path("bunny.ply"));
   ASSERT_EQ(result.normals.size(), result.vertex_count());
   for (const nk::Vec3& n : result.normals) EXPECT_NEAR(n.x * n.x + n.y * n.y + n.z * n.z, 1.0, 1e-5);
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(Cli, ObjUvSeamsAreSplitWhenWritingPerVertexFormats) {
+  // Two triangles sharing an edge whose vertices carry different texcoords in each face.
+  write_text(path("seam.obj"),
+             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n"
+             "vt 0 0\nvt 1 0\nvt 0 1\nvt 0.5 0.5\nvt 0.25 0.25\nvt 1 1\n"
+             "f 1/1 2/2 3/3\nf 2/4 4/6 3/5\n");
+  const CliRun run = run_cli("normals " + path("seam.obj") + " -o " + path("seam.ply"));
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const nk::Mesh result = nk::read_mesh(path("seam.ply"));
+  ASSERT_EQ(result.vertex_count(), 6u);  // vertices 2 and 3 are each split in two
+  ASSERT_EQ(result.texcoords.size(), 6u);
+  EXPECT_EQ(result.texcoords[result.indices[3]], (nk::Vec2{0.5f, 0.5f}));
+  EXPECT_EQ(result.texcoords[result.indices[5]], (nk::Vec2{0.25f, 0.25f}));
+  for (const nk::Vec3& n : result.normals) EXPECT_EQ(n, (nk::Vec3{0, 0, 1}));
 }
 
 }  // namespace

@@ -51,7 +51,8 @@ TEST(Weld, ExactMergesEqualPositionsInOrderOfFirstOccurrence) {
 }
 
 TEST(Weld, ExactTreatsPlusAndMinusZeroAsEqual) {
-  const std::vector<Vec3> positions = {{0.0f, -0.0f, 1}, {-0.0f, 0.0f, 1}, {-0.0f, -0.0f, 1}, {0, 0, -1}, {0, -0.0f, -1}};
+  const std::vector<Vec3> positions = {
+      {0.0f, -0.0f, 1}, {-0.0f, 0.0f, 1}, {-0.0f, -0.0f, 1}, {0, 0, -1}, {0, -0.0f, -1}};
   const Weld weld = weld_vertices(positions);
   EXPECT_EQ(weld.remap, (Indices{0, 0, 0, 1, 1}));
   EXPECT_EQ(weld.representatives, (Indices{0, 3}));
@@ -103,7 +104,8 @@ TEST(Weld, ToleranceBoundaryMergesAtExactlyTheDistance) {
     EXPECT_EQ(weld.remap, (Indices{0, 0, 1}));
   }
   {
-    const Weld weld = weld_vertices(std::vector<Vec3>{{0, 0, 0}, {just_above, 0, 0}, {4, 0, 0}}, {.tolerance = 1.0 / 16});
+    const Weld weld =
+        weld_vertices(std::vector<Vec3>{{0, 0, 0}, {just_above, 0, 0}, {4, 0, 0}}, {.tolerance = 1.0 / 16});
     EXPECT_EQ(weld.remap, (Indices{0, 1, 2}));
   }
   // Distance is Euclidean, not per axis: (0.25, 0.25, 0) is 0.354 from the origin and stays
@@ -179,9 +181,13 @@ TEST(Weld, IcosphereSoupWeldsBackToTheIcosphere) {
 TEST(Weld, RejectsNonFinitePositionsNamingTheVertex) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
-  EXPECT_EQ(error_of([&] { weld_vertices(std::vector<Vec3>{{0, 0, 0}, {1, 1, 1}, {0, nan, 0}}); }),
+  EXPECT_EQ(error_of([&] {
+              weld_vertices(std::vector<Vec3>{{0, 0, 0}, {1, 1, 1}, {0, nan, 0}});
+            }),
             "weld: position of vertex 2 is not finite (0.000000, nan, 0.000000)");
-  EXPECT_EQ(error_of([&] { weld_vertices(std::vector<Vec3>{{-inf, 0, 0}}, {.tolerance = 0.1}); }),
+  EXPECT_EQ(error_of([&] {
+              weld_vertices(std::vector<Vec3>{{-inf, 0, 0}}, {.tolerance = 0.1});
+            }),
             "weld: position of vertex 0 is not finite (-inf, 0.000000, 0.000000)");
 }
 
@@ -202,8 +208,12 @@ TEST(ApplyWeld, CarriesPerVertexAttributesOfRepresentatives) {
   mesh.indices = {0, 1, 3, 2, 5, 4};
   mesh.normals = {{0, 0, 1}, {0, 0, 2}, {0, 0, 3}, {0, 0, 4}, {0, 0, 5}, {0, 0, 6}};
   mesh.texcoords = {{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 0}, {5, 0}};
-  Property quality{.name = "quality", .type = ScalarType::UInt8, .values = {10, 11, 12, 13, 14, 15}, .list_offsets = {}};
-  Property lists{.name = "tags", .type = ScalarType::Int32, .is_list = true, .values = {1, 2, 3, 4, 5, 6, 7},
+  Property quality{
+      .name = "quality", .type = ScalarType::UInt8, .values = {10, 11, 12, 13, 14, 15}, .list_offsets = {}};
+  Property lists{.name = "tags",
+                 .type = ScalarType::Int32,
+                 .is_list = true,
+                 .values = {1, 2, 3, 4, 5, 6, 7},
                  .list_offsets = {0, 1, 3, 3, 4, 6, 7}};
   mesh.vertex_properties = {quality, lists};
   const Weld weld = weld_vertices(mesh.positions);
@@ -237,7 +247,8 @@ TEST(ApplyWeld, RejectsMismatchedInput) {
   const Weld weld = weld_vertices(mesh.positions);
   Mesh bigger = mesh;
   bigger.positions.push_back({5, 5, 5});
-  EXPECT_EQ(error_of([&] { apply_weld(weld, bigger); }), "apply_weld: the weld has 3 entries, but the mesh has 4 vertices");
+  EXPECT_EQ(error_of([&] { apply_weld(weld, bigger); }),
+            "apply_weld: the weld has 3 entries, but the mesh has 4 vertices");
   Mesh bad_index = mesh;
   bad_index.indices[1] = 3;
   EXPECT_EQ(error_of([&] { apply_weld(weld, bad_index); }),

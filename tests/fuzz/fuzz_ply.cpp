@@ -42,7 +42,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   // What was read must write and read back.
-  for (const nk::PlyEncoding encoding : {nk::PlyEncoding::Ascii, nk::PlyEncoding::BinaryLittleEndian, nk::PlyEncoding::BinaryBigEndian}) {
+  for (const nk::PlyEncoding encoding :
+       {nk::PlyEncoding::Ascii, nk::PlyEncoding::BinaryLittleEndian, nk::PlyEncoding::BinaryBigEndian}) {
     try {
       const nk::Mesh again = nk::read_ply(written(mesh, encoding), "again.ply");
       if (again.positions != mesh.positions || again.indices != mesh.indices) __builtin_trap();

@@ -195,7 +195,8 @@ Mesh expected_sample() {
   texcoord.values = {0, 0, 1, 0, 1, 1};
   texcoord.list_offsets = {0, 6, 6};
   mesh.face_properties = {scalar("flags", ScalarType::Int32, {5, -7}), texcoord};
-  mesh.extra_elements = {{"edge", 1, {scalar("vertex1", ScalarType::Int32, {0}), scalar("vertex2", ScalarType::Int32, {2})}}};
+  mesh.extra_elements = {
+      {"edge", 1, {scalar("vertex1", ScalarType::Int32, {0}), scalar("vertex2", ScalarType::Int32, {2})}}};
   mesh.comments = {"made by hand"};
   mesh.obj_info = {"a test"};
   mesh.ply_vertex_layout = {declaration("x", ScalarType::Float32),  declaration("y", ScalarType::Float32),
@@ -262,8 +263,10 @@ const TypeCase type_cases[] = {
     {"ushort", "uint16", ScalarType::UInt16, 0, 65535},
     {"int", "int32", ScalarType::Int32, -2147483648.0, 2147483647.0},
     {"uint", "uint32", ScalarType::UInt32, 0, 4294967295.0},
-    {"float", "float32", ScalarType::Float32, double(-std::numeric_limits<float>::max()), double(std::numeric_limits<float>::max())},
-    {"double", "float64", ScalarType::Float64, -std::numeric_limits<double>::max(), std::numeric_limits<double>::denorm_min()},
+    {"float", "float32", ScalarType::Float32, double(-std::numeric_limits<float>::max()),
+     double(std::numeric_limits<float>::max())},
+    {"double", "float64", ScalarType::Float64, -std::numeric_limits<double>::max(),
+     std::numeric_limits<double>::denorm_min()},
 };
 
 template <typename T>
@@ -273,14 +276,30 @@ void put_as(Bytes& bytes, double value) {
 
 void put_typed(Bytes& bytes, ScalarType type, double value) {
   switch (type) {
-    case ScalarType::Int8: put_as<std::int8_t>(bytes, value); break;
-    case ScalarType::UInt8: put_as<std::uint8_t>(bytes, value); break;
-    case ScalarType::Int16: put_as<std::int16_t>(bytes, value); break;
-    case ScalarType::UInt16: put_as<std::uint16_t>(bytes, value); break;
-    case ScalarType::Int32: put_as<std::int32_t>(bytes, value); break;
-    case ScalarType::UInt32: put_as<std::uint32_t>(bytes, value); break;
-    case ScalarType::Float32: put_as<float>(bytes, value); break;
-    case ScalarType::Float64: put_as<double>(bytes, value); break;
+    case ScalarType::Int8:
+      put_as<std::int8_t>(bytes, value);
+      break;
+    case ScalarType::UInt8:
+      put_as<std::uint8_t>(bytes, value);
+      break;
+    case ScalarType::Int16:
+      put_as<std::int16_t>(bytes, value);
+      break;
+    case ScalarType::UInt16:
+      put_as<std::uint16_t>(bytes, value);
+      break;
+    case ScalarType::Int32:
+      put_as<std::int32_t>(bytes, value);
+      break;
+    case ScalarType::UInt32:
+      put_as<std::uint32_t>(bytes, value);
+      break;
+    case ScalarType::Float32:
+      put_as<float>(bytes, value);
+      break;
+    case ScalarType::Float64:
+      put_as<double>(bytes, value);
+      break;
   }
 }
 
@@ -290,10 +309,12 @@ TEST(PlyRead, EveryScalarTypeUnderBothSpellings) {
   for (const TypeCase& type : type_cases) {
     for (const char* spelling : {type.classic, type.sized}) {
       for (const char* format : {"ascii", "binary_little_endian", "binary_big_endian"}) {
-        std::string header = std::string("ply\nformat ") + format + " 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n";
+        std::string header = std::string("ply\nformat ") + format +
+                             " 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n";
         header += std::string("property ") + spelling + " value\n";
-        header += std::string("property list ") + (type.type == ScalarType::Float32 || type.type == ScalarType::Float64 ? "uint" : spelling) +
-                  " " + spelling + " items\nend_header\n";
+        header += std::string("property list ") +
+                  (type.type == ScalarType::Float32 || type.type == ScalarType::Float64 ? "uint" : spelling) + " " +
+                  spelling + " items\nend_header\n";
         const ScalarType count_type =
             (type.type == ScalarType::Float32 || type.type == ScalarType::Float64) ? ScalarType::UInt32 : type.type;
         std::string body;
@@ -332,8 +353,11 @@ TEST(PlyRead, EveryScalarTypeUnderBothSpellings) {
 TEST(PlyRead, DoublePositionsAreRoundedToFloatAndTheirTypeIsKept) {
   Bytes body;
   body.all(0.1, 0.2, 0.3, 1.0 / 3, 2.0, 1e-3);
-  const Mesh mesh = read_ply("ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty double x\n"
-                             "property double y\nproperty double z\nend_header\n" + body.data, "double.ply");
+  const Mesh mesh = read_ply(
+      "ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty double x\n"
+      "property double y\nproperty double z\nend_header\n" +
+          body.data,
+      "double.ply");
   EXPECT_EQ(mesh.positions, (std::vector<Vec3>{{0.1f, 0.2f, 0.3f}, {float(1.0 / 3), 2.0f, 1e-3f}}));
   ASSERT_EQ(mesh.ply_vertex_layout.size(), 3u);
   EXPECT_EQ(mesh.ply_vertex_layout[0].type, ScalarType::Float64);
@@ -345,20 +369,26 @@ TEST(PlyRead, DoublePositionsAreRoundedToFloatAndTheirTypeIsKept) {
 }
 
 TEST(PlyRead, IntegerPositionsBecomeFloats) {
-  const Mesh mesh = read_ply("ply\nformat ascii 1.0\nelement vertex 1\nproperty short x\nproperty int y\n"
-                             "property uchar z\nend_header\n-3 70000 200\n", "ints.ply");
+  const Mesh mesh = read_ply(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty short x\nproperty int y\n"
+      "property uchar z\nend_header\n-3 70000 200\n",
+      "ints.ply");
   EXPECT_EQ(mesh.positions, (std::vector<Vec3>{{-3, 70000, 200}}));
 }
 
 TEST(PlyRead, AsciiNumberSyntax) {
-  const Mesh mesh = read_ply("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
-                             "property float z\nproperty int i\nend_header\n"
-                             "+1.5 -2e3 .25 +7\n\t1E-2   3.  -0 -0\n", "syntax.ply");
+  const Mesh mesh = read_ply(
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+      "property float z\nproperty int i\nend_header\n"
+      "+1.5 -2e3 .25 +7\n\t1E-2   3.  -0 -0\n",
+      "syntax.ply");
   EXPECT_EQ(mesh.positions, (std::vector<Vec3>{{1.5f, -2000, 0.25f}, {0.01f, 3, -0.0f}}));
   EXPECT_EQ(mesh.vertex_properties[0].values, (Values{7, 0}));
   // Line breaks are not significant in the ascii body.
-  const Mesh split = read_ply("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
-                              "property float z\nend_header\n1\n2 3 4\n5\n\n6\n", "split.ply");
+  const Mesh split = read_ply(
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n1\n2 3 4\n5\n\n6\n",
+      "split.ply");
   EXPECT_EQ(split.positions, (std::vector<Vec3>{{1, 2, 3}, {4, 5, 6}}));
 }
 
@@ -369,7 +399,8 @@ TEST(PlyRead, TexcoordNameVariants) {
                              std::pair{"texture_s", "texture_t"}}) {
     const std::string text = fmt::format(
         "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
-        "property float {}\nproperty float {}\nend_header\n1 2 3 0.25 0.75\n", u, v);
+        "property float {}\nproperty float {}\nend_header\n1 2 3 0.25 0.75\n",
+        u, v);
     const Mesh mesh = read_ply(text, "uv.ply");
     EXPECT_EQ(mesh.texcoords, (std::vector<Vec2>{{0.25f, 0.75f}})) << u;
     EXPECT_TRUE(mesh.vertex_properties.empty()) << u;
@@ -379,9 +410,11 @@ TEST(PlyRead, TexcoordNameVariants) {
 }
 
 TEST(PlyRead, IncompleteNormalsAndTexcoordsStayProperties) {
-  const Mesh mesh = read_ply("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-                             "property float z\nproperty float nx\nproperty float ny\nproperty float u\n"
-                             "property float t\nend_header\n1 2 3 4 5 6 7\n", "partial.ply");
+  const Mesh mesh = read_ply(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "property float z\nproperty float nx\nproperty float ny\nproperty float u\n"
+      "property float t\nend_header\n1 2 3 4 5 6 7\n",
+      "partial.ply");
   EXPECT_TRUE(mesh.normals.empty());
   EXPECT_TRUE(mesh.texcoords.empty());
   ASSERT_EQ(mesh.vertex_properties.size(), 4u);
@@ -391,10 +424,12 @@ TEST(PlyRead, IncompleteNormalsAndTexcoordsStayProperties) {
 }
 
 TEST(PlyRead, VertexIndexSpellingAndUnknownElements) {
-  const Mesh mesh = read_ply("ply\nformat ascii 1.0\nelement material 2\nproperty uchar ambient_red\n"
-                             "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                             "element face 1\nproperty list ushort uint vertex_index\nelement empty_thing 1000\n"
-                             "end_header\n10\n20\n0 0 0\n1 0 0\n0 1 0\n3 2 1 0\n", "order.ply");
+  const Mesh mesh = read_ply(
+      "ply\nformat ascii 1.0\nelement material 2\nproperty uchar ambient_red\n"
+      "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list ushort uint vertex_index\nelement empty_thing 1000\n"
+      "end_header\n10\n20\n0 0 0\n1 0 0\n0 1 0\n3 2 1 0\n",
+      "order.ply");
   EXPECT_EQ(mesh.indices, (Indices{2, 1, 0}));
   EXPECT_TRUE(mesh.face_offsets.empty());
   ASSERT_EQ(mesh.extra_elements.size(), 2u);
@@ -413,9 +448,10 @@ TEST(PlyRead, VertexIndexSpellingAndUnknownElements) {
 }
 
 TEST(PlyRead, BareTextLinesInTheHeaderAreKeptAsComments) {
-  const Mesh mesh = read_ply("ply\nformat ascii 1.0\nCreated by some exporter\ncomment  two spaces\ncomment\n"
-                             "element vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
-                             "bare.ply");
+  const Mesh mesh = read_ply(
+      "ply\nformat ascii 1.0\nCreated by some exporter\ncomment  two spaces\ncomment\n"
+      "element vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+      "bare.ply");
   EXPECT_EQ(mesh.comments, (std::vector<std::string>{"Created by some exporter", " two spaces", ""}));
   const std::string text = written(mesh);
   EXPECT_NE(text.find("comment Created by some exporter\ncomment  two spaces\ncomment\n"), std::string::npos) << text;
@@ -453,7 +489,8 @@ TEST(PlyRead, BinaryFastPathsMatchTheGeneralReader) {
           big_endian ? "binary_big_endian" : "binary_little_endian", sphere.positions.size(),
           extra_vertex_property ? "property ushort id\n" : "", sphere.face_count());
       const Mesh fast = read_ply(header + "end_header\n" + body.data + faces.data, "fast.ply");
-      const Mesh general = read_ply(header + "property uchar flag\nend_header\n" + body.data + faces_with_flag.data, "general.ply");
+      const Mesh general =
+          read_ply(header + "property uchar flag\nend_header\n" + body.data + faces_with_flag.data, "general.ply");
       EXPECT_EQ(fast.positions, sphere.positions);
       EXPECT_EQ(fast.indices, sphere.indices);
       EXPECT_TRUE(fast.face_offsets.empty());
@@ -474,9 +511,12 @@ TEST(PlyRead, BinaryTrianglesThenAPolygonFallBackToOffsets) {
   Bytes body;
   body.all(0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.f, 0.f);
   body.all(std::uint8_t(3), 0u, 1u, 2u, std::uint8_t(4), 0u, 1u, 2u, 3u, std::uint8_t(3), 3u, 2u, 1u);
-  const Mesh mesh = read_ply("ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
-                             "property float y\nproperty float z\nelement face 3\nproperty list uchar uint vertex_indices\n"
-                             "end_header\n" + body.data, "mixed.ply");
+  const Mesh mesh = read_ply(
+      "ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 3\nproperty list uchar uint vertex_indices\n"
+      "end_header\n" +
+          body.data,
+      "mixed.ply");
   EXPECT_EQ(mesh.indices, (Indices{0, 1, 2, 0, 1, 2, 3, 3, 2, 1}));
   EXPECT_EQ(mesh.face_offsets, (Indices{0, 3, 7, 10}));
 }
@@ -484,8 +524,11 @@ TEST(PlyRead, BinaryTrianglesThenAPolygonFallBackToOffsets) {
 TEST(PlyRead, ATrailingLineBreakAfterABinaryBodyIsAccepted) {
   Bytes body;
   body.all(1.f, 2.f, 3.f);
-  const Mesh mesh = read_ply("ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
-                             "property float y\nproperty float z\nend_header\r\n" + body.data + "\r\n", "newline.ply");
+  const Mesh mesh = read_ply(
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\r\n" +
+          body.data + "\r\n",
+      "newline.ply");
   EXPECT_EQ(mesh.positions, (std::vector<Vec3>{{1, 2, 3}}));
 }
 
@@ -514,21 +557,24 @@ TEST(PlyWrite, BinaryOutputExactly) {
   for (const bool big_endian : {false, true}) {
     Bytes body{.data = {}, .big_endian = big_endian};
     for (int v = 0; v < 3; ++v)
-      body.all(mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z, mesh.normals[v].x, mesh.normals[v].y, mesh.normals[v].z);
+      body.all(mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z, mesh.normals[v].x, mesh.normals[v].y,
+               mesh.normals[v].z);
     body.all(std::uint8_t(3), 0, 1, 2);
     EXPECT_EQ(written(mesh, big_endian ? PlyEncoding::BinaryBigEndian : PlyEncoding::BinaryLittleEndian),
               std::string("ply\nformat ") + (big_endian ? "binary_big_endian" : "binary_little_endian") +
                   " 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\n"
                   "property float ny\nproperty float nz\nelement face 1\nproperty list uchar int vertex_indices\n"
-                  "end_header\n" + body.data);
+                  "end_header\n" +
+                  body.data);
   }
   // SameAsInput without a recorded encoding: binary little endian.
   EXPECT_NE(written(mesh).find("format binary_little_endian 1.0\n"), std::string::npos);
 }
 
 TEST(PlyWrite, KeepsTheInputEncodingUnlessToldOtherwise) {
-  for (const auto& [text, encoding] : {std::pair{sample_ascii(), "ascii"}, std::pair{sample_binary(false), "binary_little_endian"},
-                                       std::pair{sample_binary(true), "binary_big_endian"}}) {
+  for (const auto& [text, encoding] :
+       {std::pair{sample_ascii(), "ascii"}, std::pair{sample_binary(false), "binary_little_endian"},
+        std::pair{sample_binary(true), "binary_big_endian"}}) {
     const Mesh mesh = read_ply(text, "sample.ply");
     EXPECT_NE(written(mesh).find(std::string("format ") + encoding + " 1.0\n"), std::string::npos);
     EXPECT_NE(written(mesh, PlyEncoding::Ascii).find("format ascii 1.0\n"), std::string::npos);
@@ -537,7 +583,8 @@ TEST(PlyWrite, KeepsTheInputEncodingUnlessToldOtherwise) {
 
 TEST(PlyWrite, SampleRoundTripsInEveryEncoding) {
   const Mesh mesh = read_ply(sample_ascii(), "sample.ply");
-  for (const PlyEncoding encoding : {PlyEncoding::SameAsInput, PlyEncoding::Ascii, PlyEncoding::BinaryLittleEndian, PlyEncoding::BinaryBigEndian})
+  for (const PlyEncoding encoding :
+       {PlyEncoding::SameAsInput, PlyEncoding::Ascii, PlyEncoding::BinaryLittleEndian, PlyEncoding::BinaryBigEndian})
     expect_same_mesh(reread(mesh, encoding), mesh, encoding == PlyEncoding::SameAsInput);
   // The header comes back exactly as it was read.
   const std::string text = written(mesh);
@@ -547,15 +594,18 @@ TEST(PlyWrite, SampleRoundTripsInEveryEncoding) {
 // The order rule: new normals go right after z, new texcoords after them, new properties at the
 // end; recorded columns keep their place and type.
 TEST(PlyWrite, NewAttributesGoWhereTheOrderRuleSays) {
-  Mesh mesh = read_ply("ply\nformat ascii 1.0\nelement vertex 1\nproperty uchar red\nproperty double x\n"
-                       "property double y\nproperty double z\nproperty int id\nend_header\n9 1 2 3 4\n", "rule.ply");
+  Mesh mesh = read_ply(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty uchar red\nproperty double x\n"
+      "property double y\nproperty double z\nproperty int id\nend_header\n9 1 2 3 4\n",
+      "rule.ply");
   mesh.normals = {{0, 0, 1}};
   mesh.texcoords = {{0.5f, 0.5f}};
   mesh.vertex_properties.push_back(scalar("weight", ScalarType::Float32, {0.25}));
   const std::string text = written(mesh);
-  EXPECT_EQ(text, "ply\nformat ascii 1.0\nelement vertex 1\nproperty uchar red\nproperty double x\nproperty double y\n"
-                  "property double z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty float s\n"
-                  "property float t\nproperty int id\nproperty float weight\nend_header\n9 1 2 3 0 0 1 0.5 0.5 4 0.25\n");
+  EXPECT_EQ(text,
+            "ply\nformat ascii 1.0\nelement vertex 1\nproperty uchar red\nproperty double x\nproperty double y\n"
+            "property double z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty float s\n"
+            "property float t\nproperty int id\nproperty float weight\nend_header\n9 1 2 3 0 0 1 0.5 0.5 4 0.25\n");
   // Dropping the normals again drops their columns.
   Mesh without = read_ply(text, "again.ply");
   without.normals.clear();
@@ -595,7 +645,8 @@ TEST(PlyWrite, AFailedWriteLeavesTheOldFileAlone) {
   mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   mesh.indices = {0, 1, 2};
   mesh.vertex_properties = {scalar("red", ScalarType::UInt8, {0, 256, 1})};
-  EXPECT_EQ(error_of([&] { write_mesh(path, mesh); }), "write_ply: vertex property 'red': value 256 does not fit uchar");
+  EXPECT_EQ(error_of([&] { write_mesh(path, mesh); }),
+            "write_ply: vertex property 'red': value 256 does not fit uchar");
   EXPECT_EQ(file_text(path), "old contents");
   EXPECT_EQ(std::distance(std::filesystem::directory_iterator(folder), std::filesystem::directory_iterator()), 1);
 }
@@ -621,17 +672,19 @@ TEST(PlyWrite, RejectsWhatPlyCannotHold) {
   EXPECT_EQ(error_of([&] { written(spaced); }), "write_ply: property name 'my value' is not a single printable word");
   Mesh short_property = mesh;
   short_property.face_properties = {scalar("part", ScalarType::Int32, {1, 2})};
-  EXPECT_EQ(error_of([&] { written(short_property); }), "write_ply: face property 'part' has 2 values, but element face has 1");
+  EXPECT_EQ(error_of([&] { written(short_property); }),
+            "write_ply: face property 'part' has 2 values, but element face has 1");
 }
 
 // ---- real files ---------------------------------------------------------------------------
 
-const char* const real_plys[] = {"meshes/Wuson.ply", "meshes/cube_binary.ply", "meshes/cube_uv.ply",
-                                 "meshes/float-color.ply", "points/hippo1.ply", "points/ball.ply"};
+const char* const real_plys[] = {"meshes/Wuson.ply",       "meshes/cube_binary.ply", "meshes/cube_uv.ply",
+                                 "meshes/float-color.ply", "points/hippo1.ply",      "points/ball.ply"};
 
 TEST(PlyRealFiles, RoundTripInEveryEncodingPreservesEverything) {
   for (const char* relative : real_plys) {
-    if (!std::filesystem::exists(test::shared_data(relative))) GTEST_SKIP() << "shared test data not found: " << relative;
+    if (!std::filesystem::exists(test::shared_data(relative)))
+      GTEST_SKIP() << "shared test data not found: " << relative;
     SCOPED_TRACE(relative);
     const Mesh mesh = read_mesh(test::shared_data(relative));
     for (const PlyEncoding encoding :

@@ -138,10 +138,11 @@ TEST(StlRead, AsciiExactly) {
 }
 
 TEST(StlRead, AsciiKeywordsInAnyCaseAndSeveralSolids) {
-  const Mesh mesh = read_stl("SOLID a\nFACET NORMAL 0 0 0 OUTER LOOP VERTEX 0 0 0 VERTEX 1 0 0 VERTEX 0 1 0 ENDLOOP ENDFACET\n"
-                             "ENDSOLID a\nsolid b\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 0 1 0\n"
-                             "vertex 0 0 1\nendloop\nendfacet\nendsolid\n",
-                             "two-solids.stl");
+  const Mesh mesh = read_stl(
+      "SOLID a\nFACET NORMAL 0 0 0 OUTER LOOP VERTEX 0 0 0 VERTEX 1 0 0 VERTEX 0 1 0 ENDLOOP ENDFACET\n"
+      "ENDSOLID a\nsolid b\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 0 1 0\n"
+      "vertex 0 0 1\nendloop\nendfacet\nendsolid\n",
+      "two-solids.stl");
   EXPECT_EQ(mesh.positions, (std::vector<Vec3>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}}));
   EXPECT_EQ(mesh.indices, (Indices{0, 1, 2, 0, 2, 3}));
   EXPECT_EQ(mesh.comments, (std::vector<std::string>{"a", "b"}));
@@ -169,15 +170,20 @@ TEST(StlWrite, BinaryBytesExactly) {
   mesh.positions = {{0, 0, 1}, {2, 0, 1}, {0, 2, 1}, {0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}};
   mesh.indices = {0, 1, 2, 0, 0, 1, 3, 4, 5, 6};
   mesh.face_offsets = {0, 3, 6, 10};
-  mesh.face_properties = {{.name = "attribute", .type = ScalarType::UInt16, .is_list = false,
-                           .list_count_type = ScalarType::UInt8, .values = {1, 2, 3}, .list_offsets = {}}};
+  mesh.face_properties = {{.name = "attribute",
+                           .type = ScalarType::UInt16,
+                           .is_list = false,
+                           .list_count_type = ScalarType::UInt8,
+                           .values = {1, 2, 3},
+                           .list_offsets = {}}};
   mesh.comments = {"header text"};
-  const std::string expected = binary_stl("header text", {
-      {{0, 0, 1}, {0, 0, 1}, {2, 0, 1}, {0, 2, 1}, 1},
-      {{0, 0, 0}, {0, 0, 1}, {0, 0, 1}, {2, 0, 1}, 2},
-      {{1, 0, 0}, {0, 0, 0}, {0, 1, 0}, {0, 1, 1}, 3},  // quad 3 4 5 6 as 3 4 5 and 3 5 6
-      {{1, 0, 0}, {0, 0, 0}, {0, 1, 1}, {0, 0, 1}, 3},
-  });
+  const std::string expected =
+      binary_stl("header text", {
+                                    {{0, 0, 1}, {0, 0, 1}, {2, 0, 1}, {0, 2, 1}, 1},
+                                    {{0, 0, 0}, {0, 0, 1}, {0, 0, 1}, {2, 0, 1}, 2},
+                                    {{1, 0, 0}, {0, 0, 0}, {0, 1, 0}, {0, 1, 1}, 3},  // quad 3 4 5 6 as 3 4 5 and 3 5 6
+                                    {{1, 0, 0}, {0, 0, 0}, {0, 1, 1}, {0, 0, 1}, 3},
+                                });
   EXPECT_EQ(written(mesh, false), expected);
 }
 
@@ -208,11 +214,17 @@ TEST(StlWrite, RejectsBadMeshesWithoutLeavingAFile) {
   mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   mesh.indices = {0, 1, 5};
   const std::filesystem::path folder = test::temp_dir("stl-bad");
-  EXPECT_EQ(error_of([&] { write_mesh(folder / "bad.stl", mesh); }), "write_stl: index of corner 2 is 5, but there are 3 vertices");
+  EXPECT_EQ(error_of([&] { write_mesh(folder / "bad.stl", mesh); }),
+            "write_stl: index of corner 2 is 5, but there are 3 vertices");
   mesh.indices = {0, 1, 2};
-  mesh.face_properties = {{.name = "attribute", .type = ScalarType::Int32, .is_list = false,
-                           .list_count_type = ScalarType::UInt8, .values = {70000}, .list_offsets = {}}};
-  EXPECT_EQ(error_of([&] { write_mesh(folder / "bad.stl", mesh); }), "write_stl: attribute of face 0 is 70000, which does not fit 16 bits");
+  mesh.face_properties = {{.name = "attribute",
+                           .type = ScalarType::Int32,
+                           .is_list = false,
+                           .list_count_type = ScalarType::UInt8,
+                           .values = {70000},
+                           .list_offsets = {}}};
+  EXPECT_EQ(error_of([&] { write_mesh(folder / "bad.stl", mesh); }),
+            "write_stl: attribute of face 0 is 70000, which does not fit 16 bits");
   EXPECT_TRUE(std::filesystem::is_empty(folder));
 }
 
@@ -223,7 +235,8 @@ const char* const real_stls[] = {"meshes/pig.stl", "meshes/Spider_ascii.stl", "m
 
 TEST(StlRealFiles, RoundTripInBothEncodings) {
   for (const char* relative : real_stls) {
-    if (!std::filesystem::exists(test::shared_data(relative))) GTEST_SKIP() << "shared test data not found: " << relative;
+    if (!std::filesystem::exists(test::shared_data(relative)))
+      GTEST_SKIP() << "shared test data not found: " << relative;
     SCOPED_TRACE(relative);
     const Mesh mesh = read_mesh(test::shared_data(relative));
     for (const bool ascii : {false, true}) {
@@ -237,7 +250,8 @@ TEST(StlRealFiles, RoundTripInBothEncodings) {
     // Without welding the soup comes back corner for corner.
     const Mesh soup = read_mesh(test::shared_data(relative), {.weld_stl = false});
     EXPECT_EQ(soup.positions.size(), 3 * mesh.face_count());
-    for (std::size_t c = 0; c < soup.positions.size(); ++c) ASSERT_EQ(soup.positions[c], mesh.positions[mesh.indices[c]]);
+    for (std::size_t c = 0; c < soup.positions.size(); ++c)
+      ASSERT_EQ(soup.positions[c], mesh.positions[mesh.indices[c]]);
   }
 }
 

@@ -19,3 +19,6 @@ foreach(part core io apps)
     gtest_discover_tests(nk_${part}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   endif()
 endforeach()
+
+# Cross-checks against other libraries, built only when they are installed.
+add_subdirectory(optional)

@@ -66,7 +66,8 @@ std::string ratio(double value) {
 
 std::string mtri_per_s(const Row& r) {
   if (!std::isfinite(r.median_ms)) return "–";
-  return format("%.0f", double(r.triangles) / (r.median_ms * 1e3));
+  const double rate = double(r.triangles) / (r.median_ms * 1e3);
+  return format(rate < 1 ? "%.2f" : rate < 10 ? "%.1f" : "%.0f", rate);
 }
 
 std::string threads(const Row& r) { return r.threads > 0 ? std::to_string(r.threads) : "–"; }
@@ -151,7 +152,20 @@ int main(int argc, char** argv) {
   };
 
   std::printf("## Machine\n\n");
-  for (const auto& [key, value] : machine) std::printf("- %s: %s\n", key.c_str(), value.c_str());
+  double load = 0, cpus = 0;
+  for (const auto& [key, value] : machine) {
+    std::printf("- %s: %s\n", key.c_str(), value.c_str());
+    if (key == "load average at start") load = number(value.substr(0, value.find(' ')));
+    if (key == "logical CPUs") cpus = number(value.substr(0, value.find(' ')));
+  }
+  // A run on a busy machine is still a fair comparison (every ratio is within one run), but its
+  // absolute times are not the machine's, and 2-thread rows gain little: say so where it shows.
+  if (cpus > 0 && load > cpus) {
+    std::printf("\n**This run was made on a busy machine** (load average %.1f on %.0f logical CPUs at the start): "
+                "absolute times are several times what the machine gives when quiet, and 2-thread rows show little "
+                "or no gain over 1 thread. Compare rows by their ratios, not by their milliseconds.\n",
+                load, cpus);
+  }
 
   // Overview: one line per method, one column per mesh, "ms (÷ nk area 1T)". Then the same for
   // normalkit's every weighting.

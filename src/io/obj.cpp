@@ -286,10 +286,13 @@ class ObjReader {
       if (!newline) break;
       at = std::size_t(static_cast<const char*>(newline) - bytes_.data()) + 1;
     }
-    mesh_.positions.reserve(positions);
-    mesh_.texcoords.reserve(texcoords);
-    mesh_.normals.reserve(normals);
-    mesh_.indices.reserve(3 * faces);
+    // A valid statement takes at least "v 0 0 0\n", "vt 0\n", "vn 0 0 0\n", "f 1 2 3\n": lines
+    // that merely start so cannot make the reservation outgrow what valid data would need.
+    const std::size_t size = bytes_.size();
+    mesh_.positions.reserve(std::min(positions, size / 8));
+    mesh_.texcoords.reserve(std::min(texcoords, size / 5));
+    mesh_.normals.reserve(std::min(normals, size / 9));
+    mesh_.indices.reserve(3 * std::min(faces, size / 8));
   }
 
   void check_capacity(std::size_t count, const VertexDataKind& kind) const {

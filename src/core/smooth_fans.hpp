@@ -10,7 +10,8 @@
 // The crease test. For unit normals a, b with angle t = atan2(|a x b|, a . b) in [0, pi] and a
 // threshold T in [0, pi], sin(t - T) = |a x b| cos T - (a . b) sin T, and t - T lies in
 // (-pi, pi), so t > T exactly when that expression is positive: one cross and one dot product,
-// accurate for small and for right angles alike (no acos), and no trigonometry per edge. T is
+// accurate for small and for right angles alike (no acos), no trigonometry and (compared on
+// squares, crease_is_sharp) no square root per edge. T is
 // the user's threshold plus crease_tolerance_degrees, so an edge whose angle equals the
 // threshold up to float rounding of the normals (a cube at 90) is smooth on every machine.
 //
@@ -44,8 +45,6 @@ struct SharpRules {
   std::span<const std::uint8_t> flat_faces;
   std::vector<std::uint64_t> listed;     // sorted distinct edge keys over canonical vertices
   bool sharp_non_manifold = true;
-  // Whether any rule other than the crease needs the faces of an edge.
-  bool has_face_rules() const { return !smoothing_groups.empty() || !flat_faces.empty(); }
 };
 
 // nk::Error for spans of the wrong size, a crease angle that is negative or not finite, or a

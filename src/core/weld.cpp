@@ -8,14 +8,17 @@
 // so that the two zeros weld. An open-addressing table (linear probing, at most half full) maps
 // a key to its new vertex; the keys of the new vertices live in one compact array, so a probe
 // costs one random access to the table and one to that array, and nothing is allocated per
-// vertex. Table accesses are random by nature, so the loop prefetches the slot of a vertex a
-// few iterations ahead.
+// vertex. Both accesses are random by nature, so the loop prefetches a vertex's slot sixteen
+// vertices ahead and the key that slot names eight ahead. The table is sized from the share of
+// distinct positions in the first 64K: on the virtual machines we measured on, first-touching
+// fresh memory costs more than the hashing itself (docs/io-ply-stl.md has the numbers).
 //
-// Tolerance weld. The grid cell is the absolute tolerance, so every representative within reach
-// of a vertex lies in the vertex's cell or one of its 26 neighbours. Cells are found through the
-// same kind of open-addressing table, keyed by the integer cell coordinates; each cell holds a
-// chain of its representatives. A vertex looks through the 27 chains and takes the lowest new
-// index within reach, or becomes a representative in its own cell.
+// Tolerance weld. A repeat of a position gets the answer of its first occurrence, so the exact
+// weld runs first and the tolerance rule only sees distinct positions. Those go through a hash
+// grid of representatives with cells at least two reaches wide, so a vertex's reach touches at
+// most one neighbour cell per axis (2 x 2 x 2 cells, fewer deep inside a cell); each cell holds
+// a chain of its representatives, and the vertex takes the lowest new index within reach or
+// becomes a representative in its own cell.
 #include "normalkit/weld.hpp"
 
 #include <algorithm>

@@ -269,8 +269,8 @@ class ObjReader {
   }
 
   // Reserves the arrays from a quick count of the lines starting "v ", "vt", "vn" and "f ", so
-  // they do not grow by copying (a third of the reading time on big files otherwise). The counts
-  // are bounded by the file size, so untrusted input cannot make this allocate more.
+  // they do not grow by copying: growth copies every element about once more and briefly holds
+  // the old and new block, up to twice the final size. The pass costs a few percent.
   void reserve_for_file() {
     std::size_t positions = 0, texcoords = 0, normals = 0, faces = 0;
     for (std::size_t at = 0; at + 1 < bytes_.size();) {

@@ -78,7 +78,9 @@ void expect_same_property(const Property& a, const Property& b, const std::strin
   EXPECT_EQ(a.name, b.name) << where;
   EXPECT_EQ(a.type, b.type) << where << " " << a.name;
   EXPECT_EQ(a.is_list, b.is_list) << where << " " << a.name;
-  if (a.is_list) EXPECT_EQ(a.list_count_type, b.list_count_type) << where << " " << a.name;
+  if (a.is_list) {
+    EXPECT_EQ(a.list_count_type, b.list_count_type) << where << " " << a.name;
+  }
   EXPECT_EQ(a.values, b.values) << where << " " << a.name;
   EXPECT_EQ(a.list_offsets, b.list_offsets) << where << " " << a.name;
 }
@@ -109,7 +111,9 @@ void expect_same_mesh(const Mesh& a, const Mesh& b, bool same_encoding = true) {
   expect_same_properties(a.ply_vertex_layout, b.ply_vertex_layout, "vertex layout");
   expect_same_properties(a.ply_face_layout, b.ply_face_layout, "face layout");
   EXPECT_EQ(a.ply_element_order, b.ply_element_order);
-  if (same_encoding) EXPECT_EQ(a.source_encoding, b.source_encoding);
+  if (same_encoding) {
+    EXPECT_EQ(a.source_encoding, b.source_encoding);
+  }
 }
 
 // ---- one mesh, three encodings -----------------------------------------------------------

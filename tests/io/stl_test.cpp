@@ -205,7 +205,9 @@ TEST(StlWrite, RoundTripOfTheHandBuiltFile) {
     EXPECT_EQ(back.positions, mesh.positions);
     EXPECT_EQ(back.indices, mesh.indices);
     EXPECT_EQ(back.comments, mesh.comments);
-    if (!ascii) EXPECT_EQ(back.face_properties[0].values, mesh.face_properties[0].values);
+    if (!ascii) {
+      EXPECT_EQ(back.face_properties[0].values, mesh.face_properties[0].values);
+    }
   }
 }
 

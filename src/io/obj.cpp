@@ -229,7 +229,7 @@ class ObjReader {
     const std::string_view keyword = rest.substr(0, end);
     rest.remove_prefix(end);
 
-    if (keyword.size() == 1 && keyword[0] == 'v') return read_position(rest);  // most lines: first, cheapest
+    if (keyword == "v") return read_position(rest);  // the most common statement first
     if (keyword == "vt") return read_texcoord(rest);
     if (keyword == "vn") return read_normal(rest);
     if (keyword == "f" || keyword == "fo") return read_face(rest);  // fo: the spec's older spelling
@@ -250,7 +250,7 @@ class ObjReader {
   }
 
   // Reads up to `capacity` numbers; returns how many the statement had (possibly more). The
-  // hot loop of the reader: each number is parsed where it stands, in one pass.
+  // hot loop of the reader: numbers are parsed in place, without building a token list.
   template <std::size_t capacity>
   std::size_t read_numbers(std::string_view rest, float (&values)[capacity]) const {
     const char* at = rest.data();
@@ -348,7 +348,7 @@ class ObjReader {
   // against the `defined` elements before this line. Forward references are not allowed: every
   // exporter writes vertex data before the faces using it, and it keeps each error on its line.
   // `element` and `number` name the face (or l / p element) in the message, numbered from 0;
-  // `text` is the reference as the file wrote it.
+  // the message quotes the reference as the file wrote it.
   std::uint32_t resolve(const Reference& reference, std::size_t defined, const VertexDataKind& kind,
                         const char* element, std::size_t number, std::size_t corner) const {
     const std::int64_t count = std::int64_t(defined);

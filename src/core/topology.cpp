@@ -39,7 +39,7 @@ void for_corners_in_range(const MeshView& mesh, const detail::BlockBounds& bound
 Topology Topology::build(const MeshView& input, const TopologyOptions& options) {
   detail::check_positions(input.positions);
   detail::check_faces(input);
-  detail::check_indices(input);
+  detail::BlockBounds bounds = detail::check_indices(input);
   if (input.indices.size() >= std::numeric_limits<std::uint32_t>::max())
     throw Error("mesh has " + std::to_string(input.indices.size()) + " corners; at most 4294967294 are supported");
 
@@ -56,7 +56,7 @@ Topology Topology::build(const MeshView& input, const TopologyOptions& options) 
     topology.welded_vertices_ = weld.merged();
   }
   const MeshView mesh = topology.view(input.positions);
-  detail::BlockBounds bounds = detail::check_indices(mesh);
+  if (options.weld) bounds = detail::check_indices(mesh);  // the welded indices have their own bounds
 
   // Counting pass, then offsets, then the fill pass.
   const std::size_t vertices = topology.vertex_count_;

@@ -22,6 +22,11 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(meshoptimizer REQUIRED)
+# Debian's libtinygltf-dev ships tinygltf compiled as a shared library (libtinygltf.so, with its
+# JSON parser and stb inside), so no translation unit of ours defines TINYGLTF_IMPLEMENTATION
+# and neither nlohmann-json3-dev nor libstb-dev is needed. tiny_gltf.h is a system header, so
+# our warning flags do not apply to it.
+find_package(TinyGLTF REQUIRED)
 
 add_library(nk_warnings INTERFACE)
 target_compile_options(nk_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -49,7 +54,7 @@ target_link_libraries(nk_core PUBLIC TBB::tbb PRIVATE nk_warnings)
 # io: file formats
 file(GLOB NK_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
 add_library(nk_io STATIC ${NK_IO_SOURCES})
-target_link_libraries(nk_io PUBLIC nk_core PRIVATE nk_warnings fmt::fmt tinyobjloader::tinyobjloader)
+target_link_libraries(nk_io PUBLIC nk_core PRIVATE nk_warnings fmt::fmt tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF)
 
 # generate: analytic shapes with exact normals
 file(GLOB NK_GENERATE_SOURCES CONFIGURE_DEPENDS src/generate/*.cpp)

@@ -8,13 +8,14 @@ cd "$(dirname "$0")/.."
 seconds=${1:-15}
 build=build-fuzz
 CXX=clang++-14 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Debug -DNK_BUILD_FUZZ=ON -DNK_BUILD_TESTS=OFF -DNK_NATIVE=OFF >/dev/null
-cmake --build "$build" -j"$(nproc)" --target nk_fuzz_obj nk_fuzz_off nk_fuzz_ply nk_fuzz_stl >/dev/null
+cmake --build "$build" -j"$(nproc)" --target nk_fuzz_obj nk_fuzz_off nk_fuzz_ply nk_fuzz_stl nk_fuzz_gltf >/dev/null
 data=../shared/data
-for format in obj off ply stl; do
+for format in obj off ply stl gltf; do
   corpus="$build/corpus-$format"
   mkdir -p "$corpus"
   if [ -d "$data" ]; then
     find "$data" -iname "*.$format" -size -300k -exec cp {} "$corpus/" \; 2>/dev/null || true
+    [ "$format" = gltf ] && find "$data" -iname "*.glb" -size -300k -exec cp {} "$corpus/" \; 2>/dev/null || true
   fi
   echo "fuzz: $format for ${seconds}s"
   (cd "$build" && ./nk_fuzz_$format -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 \

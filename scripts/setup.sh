@@ -8,7 +8,8 @@ cd "$(dirname "$0")/.."
 build=${NK_BUILD_DIR:-build}
 
 packages=(cmake make g++ pkg-config libcgal-demo
-          libtbb-dev libcli11-dev libfmt-dev libtinyobjloader-dev libmeshoptimizer-dev libfast-float-dev)
+          libtbb-dev libcli11-dev libfmt-dev libtinyobjloader-dev libmeshoptimizer-dev libfast-float-dev
+          libtinygltf-dev)
 if [ "${1:-}" = "--tests" ]; then
   packages+=(libgtest-dev libgmock-dev clang-14 libclang-rt-14-dev)
 fi

@@ -50,7 +50,7 @@ void run_info(const std::string& input) {
 Command add_info_command(CLI::App& app) {
   auto input = std::make_shared<std::string>();
   CLI::App* command = app.add_subcommand("info", "Print counts, bounds, attributes and topology checks of a mesh");
-  command->add_option("input", *input, "Input mesh (.obj .ply .stl .off)")->required();
+  command->add_option("input", *input, "Input mesh (.obj .ply .stl .off .glb .gltf)")->required();
   return [input] { run_info(*input); };
 }
 

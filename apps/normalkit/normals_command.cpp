@@ -354,8 +354,8 @@ Command add_normals_command(CLI::App& app) {
   auto arguments = std::make_shared<NormalsArguments>();
   CLI::App* command = app.add_subcommand(
       "normals", "Compute normals (per vertex, or per corner with split vertices) and write a mesh with them");
-  command->add_option("input", arguments->input, "Input mesh (.obj .ply .stl .off)")->required();
-  command->add_option("-o,--output", arguments->output, "Output mesh; the format follows the extension")->required();
+  command->add_option("input", arguments->input, "Input mesh (.obj .ply .stl .off .glb .gltf)")->required();
+  command->add_option("-o,--output", arguments->output, "Output mesh (.obj .ply .stl .off .glb .gltf); the format follows the extension")->required();
   CLI::Option* weighting = command->add_option("--weighting", arguments->weighting, "Corner weighting (default angle)")
       ->check(CLI::IsMember({"uniform", "angle", "area", "max", "inv-edge", "inv-sqrt-edge", "area-angle"}));
   CLI::Option* weld = command->add_flag("--weld", arguments->weld, "Vertices at identical positions share one normal");

@@ -1,4 +1,5 @@
-// Reading and writing meshes: OBJ, PLY (ASCII, binary little/big endian), STL (ASCII, binary), OFF.
+// Reading and writing meshes: OBJ, PLY (ASCII, binary little/big endian), STL (ASCII, binary), OFF,
+// glTF 2.0 (.glb binary, .gltf JSON with embedded or external buffers).
 //
 // Readers fill an nk::Mesh with everything the file holds (see mesh.hpp); writers store back
 // what their format can hold. Errors are nk::Error with the place: "FILE:LINE: what" for text,
@@ -13,9 +14,9 @@
 
 namespace nk {
 
-enum class FileFormat { Obj, Ply, Stl, Off };
+enum class FileFormat { Obj, Ply, Stl, Off, Glb, Gltf };
 
-// From the file extension (case-insensitive: .obj .ply .stl .off); nk::Error otherwise.
+// From the file extension (case-insensitive: .obj .ply .stl .off .glb .gltf); nk::Error otherwise.
 FileFormat format_from_path(const std::filesystem::path& path);
 
 struct ReadOptions {
@@ -35,6 +36,9 @@ struct WriteOptions {
   PlyEncoding ply_encoding = PlyEncoding::SameAsInput;
   // STL: binary (default) or ASCII.
   bool stl_ascii = false;
+  // .gltf: the binary data in a data: URI inside the JSON instead of a NAME.bin file beside it.
+  // (.glb always holds it in its BIN chunk.)
+  bool gltf_embed_buffers = false;
 };
 
 Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options = {});
@@ -46,5 +50,9 @@ Mesh read_obj(std::string_view bytes, const std::string& name);
 Mesh read_ply(std::string_view bytes, const std::string& name);
 Mesh read_stl(std::string_view bytes, const std::string& name, const ReadOptions& options = {});
 Mesh read_off(std::string_view bytes, const std::string& name);
+// glTF 2.0, binary (GLB, recognised by its "glTF" magic) or JSON. External files (buffers, images)
+// are looked up in base_directory; empty: the document must be self-contained (GLB BIN chunk,
+// data: URIs). Details: docs/io-gltf.md.
+Mesh read_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_directory = {});
 
 }  // namespace nk

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -70,6 +71,10 @@ struct ExtraElement {
   std::vector<Property> properties;
 };
 
+// The whole glTF document a mesh was read from (src/io/gltf_source.hpp; opaque here, so this
+// header needs no glTF library). Shared and immutable: copies of a Mesh share one document.
+struct GltfSource;
+
 // Owning mesh with everything a reader found. Per-corner attribute streams (OBJ style) use an
 // index array parallel to `indices`; when the index array is empty and the value array has one
 // entry per vertex, the attribute is per vertex (PLY/OFF style).
@@ -116,6 +121,12 @@ struct Mesh {
   std::vector<Property> ply_vertex_layout;
   std::vector<Property> ply_face_layout;
   std::vector<std::string> ply_element_order;
+
+  // glTF-specific: the parsed document (materials, nodes, scenes, skins, animations, images,
+  // extensions, ...), so write_mesh to .glb/.gltf writes it back with only the geometry of its
+  // triangle primitives rebuilt from this Mesh. Null for meshes not read from glTF. The face
+  // property "gltf_primitive" says which of the document's primitives each face belongs to.
+  std::shared_ptr<const GltfSource> gltf_source;
 
   MeshView view() const { return {positions, indices, face_offsets}; }
   std::size_t vertex_count() const { return positions.size(); }

@@ -80,5 +80,7 @@ void write_obj(Writer& out, const Mesh& mesh, const std::filesystem::path& path)
 void write_ply(Writer& out, const Mesh& mesh, const WriteOptions& options);
 void write_stl(Writer& out, const Mesh& mesh, const WriteOptions& options);
 void write_off(Writer& out, const Mesh& mesh);
+// .glb (binary = true) or .gltf; writes its files through write_atomically (gltf_write.cpp).
+void write_gltf(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options, bool binary);
 
 }  // namespace nk::io

@@ -209,3 +209,27 @@ TEST_F(Cli, ObjUvSeamsAreSplitWhenWritingPerVertexFormats) {
 }
 
 }  // namespace
+
+// glTF in and out: normals recomputed with a crease, the document (materials, textures) kept,
+// info reads it, --help names the formats.
+TEST_F(Cli, GltfNormalsAndInfo) {
+  const std::string input = nk::test::shared_data("gltf-with-tangents/MultiUVTest.glb").string();
+  if (!std::filesystem::exists(input)) GTEST_SKIP() << "shared test data not found: " << input;
+  const CliRun run = run_cli("normals " + input + " -o " + path("out.glb") + " --crease 30");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const nk::Mesh in = nk::read_mesh(input), out = nk::read_mesh(path("out.glb"));
+  EXPECT_EQ(out.face_count(), in.face_count());
+  EXPECT_EQ(out.normals.size(), out.vertex_count());
+  const CliRun info = run_cli("info " + path("out.glb"));
+  ASSERT_EQ(info.exit_code, 0) << info.out;
+  EXPECT_THAT(info.out, HasSubstr("faces               12 (12 triangles, 0 polygons)"));
+  EXPECT_THAT(info.out, HasSubstr("vertex TEXCOORD_1.x"));
+  const CliRun gltf = run_cli("normals " + input + " -o " + path("out.gltf"));
+  ASSERT_EQ(gltf.exit_code, 0) << gltf.out;
+  EXPECT_TRUE(std::filesystem::exists(path("out.bin")));
+  EXPECT_THAT(run_cli("normals --help").out, HasSubstr(".glb .gltf"));
+  write_text(path("broken.glb"), "glTF");
+  const CliRun broken = run_cli("info " + path("broken.glb"));
+  EXPECT_EQ(broken.exit_code, 2);
+  EXPECT_THAT(broken.out, HasSubstr("broken.glb: byte 0: a GLB header has 12 bytes, but the file has 4"));
+}

@@ -31,11 +31,16 @@ endif()
 if(NK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(NK_SANITIZE_BUILD)
 endif()
 # No fused multiply-add contraction: a*b - c*d must round the same whichever operand order the
 # source uses, so that flipping a face's winding negates its cross product exactly and results
 # do not depend on the compiler's choice of FMA sites.
 add_compile_options(-ffp-contract=off)
+# sqrt without errno: nothing here reads errno, and with it set the compiler cannot turn the
+# per-face loops (src/core/triangle_batch.hpp) into SIMD code. Results are unchanged: sqrt is
+# correctly rounded either way.
+add_compile_options(-fno-math-errno)
 if(NK_NATIVE AND NOT NK_SANITIZE)
   add_compile_options(-march=native)
 endif()

@@ -11,6 +11,7 @@
 #include <span>
 #include <vector>
 
+#include "normalkit/huge_pages.hpp"
 #include "normalkit/mesh.hpp"
 
 namespace nk {
@@ -56,13 +57,17 @@ class Topology {
   std::span<const std::uint32_t> block_max_vertex() const { return block_max_; }
 
  private:
+  // Arrays the size of the index buffer: on huge pages (huge_pages.hpp), where building them
+  // would otherwise be mostly page faults.
+  using Indices = std::vector<std::uint32_t, HugePageAllocator<std::uint32_t>>;
+
   std::size_t vertex_count_ = 0;
-  std::vector<std::uint32_t> indices_;
+  Indices indices_;
   std::vector<std::uint32_t> face_offsets_;
-  std::vector<std::uint32_t> corner_offsets_;
-  std::vector<std::uint32_t> vertex_corners_;
-  std::vector<std::uint32_t> corner_faces_;
-  std::vector<std::uint32_t> canonical_;
+  Indices corner_offsets_;
+  Indices vertex_corners_;
+  Indices corner_faces_;
+  Indices canonical_;
   std::size_t welded_vertices_ = 0;
   std::vector<std::uint32_t> block_min_;
   std::vector<std::uint32_t> block_max_;

@@ -84,13 +84,15 @@ struct FaceTerms {
 
 inline float clamp_weight(float w) { return std::min(w, max_weight); }
 
-// Triangle p0 p1 p2. Returns false for a zero-area face (no terms).
+// Triangle p0 p1 p2. Returns false for a zero-area face, whose terms are then meaningless (they
+// may be Inf or NaN) and must be ignored. Branch-free on purpose: triangle_batch.hpp runs it over
+// 64 faces at a time and the compiler turns that loop into SIMD code, which only a body without
+// early exits allows.
 template <Weighting W>
 inline bool triangle_terms(const Vec3& p0, const Vec3& p1, const Vec3& p2, float scale, FaceTerms<3>& terms) {
   const Vec3 e01 = (p1 - p0) * scale, e02 = (p2 - p0) * scale;
   const Vec3 normal = cross(e01, e02);
   const float area2 = length(normal);  // |e1 x e2|, the same at every corner of a triangle
-  if (!(area2 > 0)) return false;
   if constexpr (W == Weighting::Uniform || W == Weighting::Angle || W == Weighting::InverseEdgeLength ||
                 W == Weighting::InverseSqrtEdgeLength) {
     terms.direction = normal * (1.0f / area2);
@@ -124,7 +126,7 @@ inline bool triangle_terms(const Vec3& p0, const Vec3& p1, const Vec3& p2, float
       terms.weight[2] = clamp_weight(1.0f / std::sqrt(std::sqrt(q2)));
     }
   }
-  return true;
+  return area2 > 0;
 }
 
 // Newell's vector of a polygon, from vertices relative to its first (translation does not change

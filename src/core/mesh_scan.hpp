@@ -45,7 +45,15 @@ BlockBounds check_indices(const MeshView& mesh);
 // ranges, in parallel. Which partition is chosen may depend on the thread count; kernels that
 // use it must give each vertex the same result whatever its range (they sum in face order).
 template <typename Body>
-void for_vertex_ranges(std::size_t vertex_count, std::size_t face_count, const Body& body);
+void for_vertex_ranges(std::size_t vertex_count, const BlockBounds& bounds, const Body& body);
+
+// How many vertex ranges for_vertex_ranges makes on `threads` threads. A task scans every
+// block whose vertex bounds meet its range, so extra ranges cost rescanned blocks; they pay
+// when the mesh keeps index locality within blocks, because tasks are then scheduled
+// dynamically and a thread slowed down by anything else on the machine no longer holds up the
+// whole call (measured on a 2-vCPU VM whose CPU 0 runs at ~60% of CPU 1's speed). So: four
+// ranges per thread when that rescans at most one extra pass of blocks, else one per thread.
+std::size_t vertex_range_count(std::size_t vertex_count, const BlockBounds& bounds, std::size_t threads);
 
 // True when block b touches a vertex in [first, end).
 inline bool block_touches(const BlockBounds& bounds, std::size_t block, std::uint32_t first, std::uint32_t end) {

@@ -9,20 +9,19 @@
 namespace nk::detail {
 
 template <typename Body>
-void for_vertex_ranges(std::size_t vertex_count, std::size_t face_count, const Body& body) {
+void for_vertex_ranges(std::size_t vertex_count, const BlockBounds& bounds, const Body& body) {
   const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
-  if (threads == 1 || face_count < parallel_face_threshold) {
+  const std::size_t faces = bounds.block_count() * faces_per_block;
+  if (threads == 1 || faces < parallel_face_threshold) {
     body(std::uint32_t(0), std::uint32_t(vertex_count));
     return;
   }
-  // One range per thread: each task scans the blocks whose vertex bounds meet its range, so
-  // more ranges mean more rescanned blocks; the meshes we see keep index locality within blocks.
-  const std::size_t ranges = threads;
+  const std::size_t ranges = vertex_range_count(vertex_count, bounds, threads);
   tbb::parallel_for(std::size_t(0), ranges, [&](std::size_t r) {
     const std::size_t first = vertex_count * r / ranges;
     const std::size_t end = vertex_count * (r + 1) / ranges;
     body(std::uint32_t(first), std::uint32_t(end));
-  }, tbb::static_partitioner());
+  }, tbb::simple_partitioner());
 }
 
 }  // namespace nk::detail

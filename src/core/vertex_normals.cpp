@@ -6,6 +6,7 @@
 // so 1, 2 and N threads give bitwise-identical results, with no atomics and no per-thread
 // copies of the output. A face whose corners fall in two ranges is evaluated by both tasks.
 #include <cmath>
+#include <memory>
 #include <mutex>
 #include <string>
 
@@ -13,7 +14,9 @@
 #include <tbb/parallel_reduce.h>
 
 #include "corner_terms.hpp"
+#include "triangle_batch.hpp"
 #include "normalkit/error.hpp"
+#include "normalkit/huge_pages.hpp"
 #include "normalkit/topology.hpp"
 #include "normalkit/weld.hpp"
 #include "vertex_sums.hpp"
@@ -21,33 +24,78 @@
 namespace nk::detail {
 namespace {
 
+// Adds one triangle's terms to the corners in [first, end) (all of them when `all`).
+inline void add_triangle(const std::uint32_t* v, const Vec3& direction, float direction_length, const float* weight,
+                         bool all, std::uint32_t first, std::uint32_t end, std::span<Vec3> sums,
+                         std::span<float> magnitudes) {
+  for (int k = 0; k < 3; ++k) {
+    if (!all && !(v[k] >= first && v[k] < end)) continue;
+    sums[v[k]] += direction * weight[k];
+    magnitudes[v[k]] += direction_length * weight[k];
+  }
+}
+
+inline bool touches(const std::uint32_t* v, std::uint32_t first, std::uint32_t end) {
+  return (v[0] >= first && v[0] < end) || (v[1] >= first && v[1] < end) || (v[2] >= first && v[2] < end);
+}
+
+// Faces [face_begin, face_end) of one block, one face at a time (Area, Uniform).
+template <Weighting W>
+void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices, std::size_t face_begin,
+                             std::size_t face_end, bool inside, float scale, std::uint32_t first, std::uint32_t end,
+                             std::span<Vec3> sums, std::span<float> magnitudes, std::size_t& degenerate) {
+  for (std::size_t f = face_begin; f < face_end; ++f) {
+    const std::uint32_t* v = indices + 3 * f;
+    if (!inside && !touches(v, first, end)) continue;
+    FaceTerms<3> terms;
+    if (!triangle_terms<W>(positions[v[0]], positions[v[1]], positions[v[2]], scale, terms)) {
+      if (v[0] >= first && v[0] < end) ++degenerate;  // counted once, by the owner of corner 0
+      continue;
+    }
+    add_triangle(v, terms.direction, terms.direction_length, terms.weight, inside, first, end, sums, magnitudes);
+  }
+}
+
+// The same through TriangleBatch, 64 faces at a time (every other weighting).
+template <Weighting W>
+void accumulate_block_batched(const Vec3* positions, const std::uint32_t* indices, std::size_t face_begin,
+                              std::size_t face_end, bool inside, float scale, std::uint32_t first,
+                              std::uint32_t end, std::span<Vec3> sums, std::span<float> magnitudes,
+                              std::size_t& degenerate) {
+  TriangleBatch batch;
+  for (std::size_t f0 = face_begin; f0 < face_end; f0 += TriangleBatch::capacity) {
+    const std::size_t count = std::min(TriangleBatch::capacity, face_end - f0);
+    batch.load(positions, indices + 3 * f0, count);
+    batch.compute<W>(count, scale);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::uint32_t* v = indices + 3 * (f0 + i);
+      if (!inside && !touches(v, first, end)) continue;
+      if (!(batch.length[i] > 0)) {
+        if (v[0] >= first && v[0] < end) ++degenerate;
+        continue;
+      }
+      const float weight[3] = {batch.w0[i], batch.w1[i], batch.w2[i]};
+      add_triangle(v, batch.direction(i), batch.length[i], weight, inside, first, end, sums, magnitudes);
+    }
+  }
+}
+
 template <Weighting W>
 void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float scale, std::span<Vec3> sums,
                           std::span<float> magnitudes, std::uint32_t first, std::uint32_t end,
                           std::size_t& degenerate) {
-  const Vec3* positions = mesh.positions.data();
-  const std::uint32_t* indices = mesh.indices.data();
   const std::size_t faces = mesh.face_count();
   const bool owns_all = first == 0 && end == sums.size();
   for (std::size_t b = 0; b < bounds.block_count(); ++b) {
     if (!block_touches(bounds, b, first, end)) continue;
-    const std::size_t face_end = std::min(faces, (b + 1) * faces_per_block);
-    const bool block_inside = owns_all || (bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
-    for (std::size_t f = b * faces_per_block; f < face_end; ++f) {
-      const std::uint32_t v[3] = {indices[3 * f], indices[3 * f + 1], indices[3 * f + 2]};
-      if (!block_inside && !((v[0] >= first && v[0] < end) || (v[1] >= first && v[1] < end) ||
-                             (v[2] >= first && v[2] < end)))
-        continue;
-      FaceTerms<3> terms;
-      if (!triangle_terms<W>(positions[v[0]], positions[v[1]], positions[v[2]], scale, terms)) {
-        if (v[0] >= first && v[0] < end) ++degenerate;  // counted once, by the owner of corner 0
-        continue;
-      }
-      for (int k = 0; k < 3; ++k) {
-        if (!block_inside && !(v[k] >= first && v[k] < end)) continue;
-        sums[v[k]] += terms.direction * terms.weight[k];
-        magnitudes[v[k]] += terms.direction_length * terms.weight[k];
-      }
+    const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
+    const bool inside = owns_all || (bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
+    if constexpr (batch_pays<W>) {
+      accumulate_block_batched<W>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale,
+                                  first, end, sums, magnitudes, degenerate);
+    } else {
+      accumulate_block_scalar<W>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale,
+                                 first, end, sums, magnitudes, degenerate);
     }
   }
 }
@@ -125,11 +173,12 @@ void fall_back_to_largest_face(const MeshView& mesh, Weighting weighting, float 
 void accumulate_vertex_sums(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
                             std::span<Vec3> sums, std::span<float> magnitudes, std::size_t& degenerate_faces) {
   degenerate_faces = 0;
-  std::fill(sums.begin(), sums.end(), Vec3{});
-  std::fill(magnitudes.begin(), magnitudes.end(), 0.0f);
-  std::vector<std::size_t> degenerate_per_range;
   std::mutex mutex;
-  for_vertex_ranges(mesh.vertex_count(), mesh.face_count(), [&](std::uint32_t first, std::uint32_t end) {
+  for_vertex_ranges(mesh.vertex_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
+    // Each task clears its own range: in parallel, and the first touch of fresh pages happens
+    // on the thread that then uses them.
+    std::fill(sums.begin() + first, sums.begin() + end, Vec3{});
+    std::fill(magnitudes.begin() + first, magnitudes.begin() + end, 0.0f);
     std::size_t degenerate = 0;
     if (mesh.triangles_only()) {
       dispatch(weighting, [&]<Weighting W>() {
@@ -152,19 +201,24 @@ void finish_vertex_normals(const MeshView& mesh, Weighting weighting, float scal
   const Counts counts = tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, sums.size(), 1 << 14), Counts{},
       [&](const tbb::blocked_range<std::size_t>& range, Counts c) {
+        // Branch-free and on plain floats, so that the loop vectorises.
+        float* __restrict sum = &sums[0].x;
+        const float* __restrict magnitude = magnitudes.data();
+        std::uint32_t isolated = 0, cancelled = 0;  // 32-bit, like the float lanes
         for (std::size_t v = range.begin(); v < range.end(); ++v) {
-          const float total = magnitudes[v];
-          const float sum_length = length(sums[v]);
-          if (!(total > 0)) {
-            sums[v] = Vec3{};
-            ++c.isolated;
-          } else if (!(sum_length > cancellation_threshold * total)) {
-            sums[v] = Vec3{};
-            ++c.cancelled;
-          } else {
-            sums[v] = sums[v] * (1.0f / sum_length);
-          }
+          const float total = magnitude[v];
+          const float x = sum[3 * v], y = sum[3 * v + 1], z = sum[3 * v + 2];
+          const float sum_length = std::sqrt(x * x + y * y + z * z);
+          const bool no_face = !(total > 0);
+          const bool cancels = !no_face & !(sum_length > cancellation_threshold * total);
+          const float factor = (no_face | cancels) ? 0.0f : 1.0f / sum_length;  // sums are finite
+          sum[3 * v] = x * factor;
+          sum[3 * v + 1] = y * factor;
+          sum[3 * v + 2] = z * factor;
+          isolated += no_face;
+          cancelled += cancels;
         }
+        c.isolated += isolated, c.cancelled += cancelled;
         return c;
       },
       [](Counts a, const Counts& b) { return Counts{a.isolated + b.isolated, a.cancelled + b.cancelled}; });
@@ -198,9 +252,16 @@ void check_output(std::size_t got, std::size_t want, const char* what) {
 Diagnostics compute(const MeshView& mesh, const detail::BlockBounds& bounds, float scale, std::span<Vec3> out,
                     const NormalOptions& options) {
   Diagnostics diagnostics;
-  std::vector<float> magnitudes(out.size());
-  detail::accumulate_vertex_sums(mesh, bounds, options.weighting, scale, out, magnitudes, diagnostics.degenerate_faces);
-  detail::finish_vertex_normals(mesh, options.weighting, scale, out, magnitudes, diagnostics);
+  // Not value-initialised: accumulate_vertex_sums clears it in parallel.
+  struct Release {
+    void operator()(float* p) const noexcept { release_large(p); }
+  };
+  const std::unique_ptr<float[], Release> magnitudes(static_cast<float*>(allocate_large(out.size() * sizeof(float))));
+  if (!magnitudes) throw std::bad_alloc();
+  const std::span<float> magnitude_span(magnitudes.get(), out.size());
+  detail::accumulate_vertex_sums(mesh, bounds, options.weighting, scale, out, magnitude_span,
+                                 diagnostics.degenerate_faces);
+  detail::finish_vertex_normals(mesh, options.weighting, scale, out, magnitude_span, diagnostics);
   return diagnostics;
 }
 

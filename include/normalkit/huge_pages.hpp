@@ -1,0 +1,53 @@
+// Memory for large arrays, backed by transparent huge pages where the system offers them.
+//
+// Why: the first touch of every fresh 4 KiB page is a page fault. On the virtual machines this
+// project is measured on a fault costs about 11 us, so filling a fresh 136 MB array costs
+// 385 ms in faults alone against 12 ms when the same memory is asked for as 2 MiB huge pages
+// (Linux transparent huge pages, THP, in its common "madvise" mode: only memory marked with
+// madvise(MADV_HUGEPAGE) gets them). Topology::build, which allocates several arrays the size of
+// the index buffer, was dominated by those faults (docs/benchmarks.md).
+//
+// allocate_large(bytes) returns memory from malloc's family (release it with std::free); blocks
+// of at least large_allocation_bytes are 2 MiB aligned and marked for huge pages. Elsewhere, or
+// when the kernel declines, it is ordinary memory. HugePageAllocator<T> wraps it for containers.
+#pragma once
+
+#include <cstddef>
+#include <new>
+
+namespace nk {
+
+inline constexpr std::size_t large_allocation_bytes = std::size_t(4) << 20;
+
+// nullptr when out of memory.
+void* allocate_large(std::size_t bytes) noexcept;
+
+template <typename T>
+struct HugePageAllocator {
+  using value_type = T;
+  HugePageAllocator() = default;
+  template <typename U>
+  HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
+
+  T* allocate(std::size_t n) {
+    if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+    void* p = allocate_large(n * sizeof(T));
+    if (!p) throw std::bad_alloc();
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, std::size_t) noexcept;
+
+  template <typename U>
+  friend bool operator==(const HugePageAllocator&, const HugePageAllocator<U>&) noexcept {
+    return true;
+  }
+};
+
+void release_large(void* p) noexcept;
+
+template <typename T>
+void HugePageAllocator<T>::deallocate(T* p, std::size_t) noexcept {
+  release_large(p);
+}
+
+}  // namespace nk

@@ -4,8 +4,9 @@
 // (--crease, --smoothing-groups, --sharp-edges, --weighted-normal) they are corner normals
 // (corners.hpp), and the mesh is written with its vertices split where their corners' normals
 // differ (split.hpp), so that any viewer shows the sharp edges: faces keep their input order and
-// corner order. Before the normals, --weld-tolerance welds the mesh (weld.hpp) and --orient
-// repairs its winding (orient.hpp); --orient is the only option that changes faces.
+// corner order. Before the normals, --weld-tolerance welds the mesh (weld.hpp), --orient
+// repairs its winding (orient.hpp) and --reorder renumbers the vertices for locality (split.hpp);
+// --orient is the only option that changes faces.
 //
 // Everything the input held survives into OUT as far as OUT's format can store it; the normals
 // replace any the input had. Output is written to a temporary file and renamed into place.
@@ -54,6 +55,7 @@ struct NormalsArguments {
   std::string sharp_edges_file;
   std::optional<double> weld_tolerance;
   bool orient = false;
+  bool reorder = false;
   std::string weighted_normal;  // the spec as given; empty: not given
 
   bool sharp_mode() const {
@@ -199,6 +201,18 @@ OrientReport orient_mesh(Mesh& mesh, bool weld) {
   return std::move(orientation.report);
 }
 
+// --reorder: vertices renumbered in order of first use by the faces (split.hpp), so that the
+// normal kernels and every later per-vertex pass walk memory in order. The listed sharp edges
+// follow their vertices. On a mesh whose vertex order is scattered this costs less than it saves
+// in the one normal computation (docs/benchmarks.md).
+void reorder_vertices(Mesh& mesh, std::vector<std::array<std::uint32_t, 2>>& sharp_edges) {
+  const std::vector<std::uint32_t> new_to_old = first_use_order(mesh.view());
+  std::vector<std::uint32_t> old_to_new(new_to_old.size());
+  for (std::size_t n = 0; n < new_to_old.size(); ++n) old_to_new[new_to_old[n]] = std::uint32_t(n);
+  mesh = renumber_vertices(std::move(mesh), new_to_old);
+  for (auto& edge : sharp_edges) edge = {old_to_new[edge[0]], old_to_new[edge[1]]};
+}
+
 SharpFeatures sharp_features(const NormalsArguments& arguments, const Mesh& mesh,
                              std::span<const std::array<std::uint32_t, 2>> edges) {
   SharpFeatures sharp;
@@ -320,10 +334,11 @@ void run_normals(const NormalsArguments& arguments) {
     apply_weld(*weld, mesh);
     summary.welded_by_tolerance = weld->merged();
   }
-  const std::vector<std::array<std::uint32_t, 2>> sharp_edges =
+  std::vector<std::array<std::uint32_t, 2>> sharp_edges =
       resolve_sharp_edges(listed, arguments.sharp_edges_file, summary.input_vertices, weld ? &*weld : nullptr);
   if (arguments.orient)
     summary.orientation = timings.run("orient", "orienting faces", [&] { return orient_mesh(mesh, arguments.weld); });
+  if (arguments.reorder) timings.run("reorder", "reordering vertices", [&] { reorder_vertices(mesh, sharp_edges); });
   summary.input_vertices = mesh.vertex_count();
 
   if (arguments.sharp_mode()) {
@@ -394,6 +409,9 @@ Command add_normals_command(CLI::App& app) {
       ->needs(weld);
   command->add_flag("--orient", arguments->orient,
                     "Make face winding consistent and outward first (closed parts by volume; see docs)");
+  command->add_flag("--reorder", arguments->reorder,
+                    "Renumber vertices in order of first use by the faces (faster on scattered vertex orders; "
+                    "faces keep their order)");
   return [arguments] { run_normals(*arguments); };
 }
 

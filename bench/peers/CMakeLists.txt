@@ -12,8 +12,9 @@ function(nk_peer_program name)
 endfunction()
 
 # The mesh set everybody reads, the memory-traffic floor and the report need nothing but normalkit.
+# make_meshes writes the OBJ and GLB inputs of the file-to-file comparison with nk::write_mesh.
 nk_peer_program(nk_peer_meshes make_meshes.cpp)
-target_link_libraries(nk_peer_meshes PRIVATE nk_generate nk_core)
+target_link_libraries(nk_peer_meshes PRIVATE nk_io nk_generate nk_core)
 
 nk_peer_program(nk_peer_floor floor.cpp)
 target_link_libraries(nk_peer_floor PRIVATE TBB::tbb)
@@ -56,8 +57,8 @@ endif()
 if(TARGET Open3D::Open3D)
   nk_peer_program(nk_peer_open3d open3d_peer.cpp)
   target_link_libraries(nk_peer_open3d PRIVATE Open3D::Open3D)
-  nk_peer_program(nk_peer_open3d_ply open3d_ply.cpp)
-  target_link_libraries(nk_peer_open3d_ply PRIVATE Open3D::Open3D)
+  nk_peer_program(nk_peer_open3d_file open3d_file.cpp)
+  target_link_libraries(nk_peer_open3d_file PRIVATE Open3D::Open3D)
 endif()
 
 find_package(assimp CONFIG QUIET)

@@ -11,9 +11,13 @@
 //   SCAN-5.7M (or whatever size it reaches) a real scan, 1-to-4 subdivided until it has at least
 //                                          5 M triangles: irregular triangles of real data at the
 //                                          size of the spheres;
-// and OUT_DIR/sphere-5.2M.ply, binary, for the file-to-file comparison. A file that already
-// exists is kept (the sphere of 21 M triangles takes a while to make): delete the folder to
-// start over.
+// and, for the file-to-file comparison, sphere-5.2M and sphere-1.3M (what --quick uses) as
+//   .ply   binary little endian, float x y z and uchar/int triangle lists (write_ply below);
+//   .obj   v and f lines only;
+//   .glb   one primitive: POSITION and UNSIGNED_INT indices;
+// all without normals, so that every program starts from the same positions and faces and
+// none can pass normals through instead of computing them. A file that already exists is kept
+// (the sphere of 21 M triangles takes a while to make): delete it, or the folder, to start over.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -25,6 +29,7 @@
 
 #include "harness.hpp"
 #include "normalkit/generate.hpp"
+#include "normalkit/io.hpp"
 
 namespace {
 
@@ -157,15 +162,38 @@ int main(int argc, char** argv) try {
                  mesh.triangle_count());
   };
 
+  // The file-to-file inputs: the 5.2 M sphere for the full run, the 1.3 M one for --quick.
+  const char* const file_formats[] = {".ply", ".obj", ".glb"};
   for (int level : {8, 9, 10}) {
     const std::string name = "sphere-" + size_label(20u << (2 * level));
     const bool need_shuffled = level == 9 && !made(name + "-shuffled");
-    const bool need_ply = level == 9 && !fs::exists(dir / (name + ".ply"));
-    if (made(name) && !need_shuffled && !need_ply) continue;
-    const nk::Mesh sphere = nk::icosphere(level);
+    std::vector<std::string> need_files;
+    if (level == 8 || level == 9) {
+      for (const char* extension : file_formats) {
+        if (!fs::exists(dir / (name + extension))) need_files.push_back(extension);
+      }
+    }
+    if (made(name) && !need_shuffled && need_files.empty()) continue;
+    nk::Mesh sphere = nk::icosphere(level);
     if (!made(name)) save(from_nk(sphere, name));
     if (need_shuffled) save(from_nk(nk::shuffle_vertices(sphere, 20240601), name + "-shuffled"));
-    if (need_ply) write_ply((dir / (name + ".ply")).string(), from_nk(sphere, name));
+    // icosphere gives the exact normals; the files must not carry them (see the top).
+    sphere.normals.clear();
+    sphere.normal_indices.clear();
+    sphere.texcoords.clear();
+    sphere.texcoord_indices.clear();
+    for (const std::string& extension : need_files) {
+      const fs::path path = dir / (name + extension);
+      // PLY keeps the small writer above, so the PLY input stays byte for byte what earlier
+      // runs measured; OBJ (v and f lines) and GLB (the minimal document of docs/io-gltf.md)
+      // come from nk::write_mesh.
+      if (extension == ".ply") {
+        write_ply(path.string(), from_nk(sphere, name));
+      } else {
+        nk::write_mesh(path, sphere);
+      }
+      std::fprintf(stderr, "make_meshes: %s: %.0f MB\n", path.filename().c_str(), double(fs::file_size(path)) / 1e6);
+    }
   }
 
   const fs::path scan_path = argv[2];

@@ -65,4 +65,19 @@ struct SplitMesh {
 // the normal (0,0,0). Pass the mesh with std::move to avoid a copy.
 SplitMesh split_vertices(Mesh mesh, std::span<const Vec3> corner_normals);
 
+// Renumbering vertices: vertex n of the result is vertex new_to_old[n] of `mesh`, which must be
+// a permutation of [0, vertex_count) (nk::Error otherwise). Positions, per-vertex normals and
+// texcoords and every vertex property move with their vertex; indices are rewritten; faces,
+// their order, their corner order and the per-corner streams (normal_indices, texcoord_indices)
+// are unchanged. As with split_vertices, OBJ `l`/`p` statements and extra PLY elements keep the
+// input numbering. The CLI's --reorder uses it with meshoptimizer's vertex-fetch order (vertices
+// in order of first use by the faces), which makes every per-vertex pass cache-friendly.
+Mesh renumber_vertices(Mesh mesh, std::span<const std::uint32_t> new_to_old);
+
+// The vertex-fetch order: vertices in order of first use by the faces' corners, then the
+// vertices no face uses, in their input order. As new_to_old, for renumber_vertices. The same
+// order as meshopt_optimizeVertexFetchRemap, which only takes triangle lists and drops unused
+// vertices (both wrong for us), so it is computed here in one pass. Validates the indices.
+std::vector<std::uint32_t> first_use_order(const MeshView& mesh);
+
 }  // namespace nk

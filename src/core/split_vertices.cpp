@@ -191,10 +191,11 @@ std::vector<T> gather(const std::vector<T>& values, std::span<const std::uint32_
   return result;
 }
 
-void check_vertex_attributes(const Mesh& mesh) {
+// `caller` names the public function in messages.
+void check_vertex_attributes(const Mesh& mesh, const std::string& caller) {
   const std::size_t vertex_count = mesh.vertex_count();
   if (mesh.texcoord_indices.empty() && !mesh.texcoords.empty() && mesh.texcoords.size() != vertex_count)
-    throw Error("split_vertices: " + std::to_string(mesh.texcoords.size()) + " texcoords without texcoord indices, but " +
+    throw Error(caller + ": " + std::to_string(mesh.texcoords.size()) + " texcoords without texcoord indices, but " +
                 std::to_string(vertex_count) + " vertices");
   for (const Property& property : mesh.vertex_properties) {
     const bool fits = property.is_list ? property.list_offsets.size() == vertex_count + 1 &&
@@ -202,7 +203,7 @@ void check_vertex_attributes(const Mesh& mesh) {
                                              std::is_sorted(property.list_offsets.begin(), property.list_offsets.end())
                                        : property.values.size() == vertex_count;
     if (!fits)
-      throw Error("split_vertices: vertex property '" + property.name + "' does not hold one value per vertex (" +
+      throw Error(caller + ": vertex property '" + property.name + "' does not hold one value per vertex (" +
                   std::to_string(vertex_count) + " vertices)");
   }
 }
@@ -271,7 +272,7 @@ VertexSplit split_vertices(const MeshView& mesh, std::span<const Vec3> corner_no
 }
 
 SplitMesh split_vertices(Mesh mesh, std::span<const Vec3> corner_normals) {
-  check_vertex_attributes(mesh);
+  check_vertex_attributes(mesh, "split_vertices");
   const bool corner_texcoords = !mesh.texcoord_indices.empty();
   const CornerTexcoords texcoords =
       corner_texcoords ? CornerTexcoords{mesh.texcoords, mesh.texcoord_indices} : CornerTexcoords{};
@@ -291,6 +292,47 @@ SplitMesh split_vertices(Mesh mesh, std::span<const Vec3> corner_normals) {
   for (Property& property : mesh.vertex_properties) gather_property(property, new_to_old);
   mesh.indices = std::move(split.indices);
   return {std::move(mesh), std::move(split.new_to_old)};
+}
+
+std::vector<std::uint32_t> first_use_order(const MeshView& mesh) {
+  validate(mesh);
+  std::vector<std::uint8_t> seen(mesh.vertex_count(), 0);
+  std::vector<std::uint32_t> order;
+  order.reserve(mesh.vertex_count());
+  for (const std::uint32_t v : mesh.indices) {
+    if (seen[v]) continue;
+    seen[v] = 1;
+    order.push_back(v);
+  }
+  for (std::size_t v = 0; v < seen.size(); ++v)
+    if (!seen[v]) order.push_back(std::uint32_t(v));
+  return order;
+}
+
+Mesh renumber_vertices(Mesh mesh, std::span<const std::uint32_t> new_to_old) {
+  const std::size_t vertex_count = mesh.vertex_count();
+  if (new_to_old.size() != vertex_count)
+    throw Error("renumber_vertices: the order has " + std::to_string(new_to_old.size()) + " entries, but the mesh has " +
+                std::to_string(vertex_count) + " vertices");
+  std::vector<std::uint32_t> old_to_new(vertex_count, none);
+  for (std::size_t n = 0; n < vertex_count; ++n) {
+    const std::uint32_t old_vertex = new_to_old[n];
+    if (old_vertex >= vertex_count || old_to_new[old_vertex] != none)
+      throw Error("renumber_vertices: entry " + std::to_string(n) + " of the order is " + std::to_string(old_vertex) +
+                  (old_vertex >= vertex_count ? ", out of range" : ", which an earlier entry already names"));
+    old_to_new[old_vertex] = std::uint32_t(n);
+  }
+  check_vertex_attributes(mesh, "renumber_vertices");
+  if (mesh.normal_indices.empty() && !mesh.normals.empty() && mesh.normals.size() != vertex_count)
+    throw Error("renumber_vertices: " + std::to_string(mesh.normals.size()) + " normals without normal indices, but " +
+                std::to_string(vertex_count) + " vertices");
+  validate(mesh.view());
+  mesh.positions = gather(mesh.positions, new_to_old);
+  if (mesh.normal_indices.empty() && !mesh.normals.empty()) mesh.normals = gather(mesh.normals, new_to_old);
+  if (mesh.texcoord_indices.empty() && !mesh.texcoords.empty()) mesh.texcoords = gather(mesh.texcoords, new_to_old);
+  for (Property& property : mesh.vertex_properties) gather_property(property, new_to_old);
+  for (std::uint32_t& index : mesh.indices) index = old_to_new[index];
+  return mesh;
 }
 
 }  // namespace nk

@@ -10,6 +10,7 @@
 #include "normalkit/generate.hpp"
 #include "normalkit/io.hpp"
 #include "normalkit/normals.hpp"
+#include "normalkit/split.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -54,6 +55,25 @@ TEST_F(Cli, NormalsOfAnIcosphereMatchTheLibraryForEveryWeighting) {
     ASSERT_EQ(result.normals.size(), expected.size());
     for (std::size_t v = 0; v < expected.size(); ++v) ASSERT_EQ(result.normals[v], expected[v]) << weighting << " " << v;
   }
+}
+
+TEST_F(Cli, ReorderRenumbersVerticesByFirstUseAndKeepsEveryNormal) {
+  const nk::Mesh shuffled = nk::shuffle_vertices(nk::icosphere(3), 11);
+  nk::write_mesh(path("shuffled.ply"), shuffled);
+  const CliRun run = run_cli("normals " + path("shuffled.ply") + " -o " + path("out.ply") + " --reorder --stats");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_THAT(run.out, HasSubstr("time reorder"));
+  const nk::Mesh result = nk::read_mesh(path("out.ply"));
+  const std::vector<std::uint32_t> order = nk::first_use_order(shuffled.view());
+  const auto expected = nk::vertex_normals(shuffled.view());
+  ASSERT_EQ(result.vertex_count(), shuffled.vertex_count());
+  for (std::size_t n = 0; n < order.size(); ++n) {
+    ASSERT_EQ(result.positions[n], shuffled.positions[order[n]]) << n;
+    ASSERT_EQ(result.normals[n], expected[order[n]]) << n;
+  }
+  // Faces keep their order: face f still joins the same positions.
+  for (std::size_t c = 0; c < shuffled.indices.size(); ++c)
+    ASSERT_EQ(result.positions[result.indices[c]], shuffled.positions[shuffled.indices[c]]) << c;
 }
 
 TEST_F(Cli, OutputFormatFollowsTheExtension) {

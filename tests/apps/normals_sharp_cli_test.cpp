@@ -126,14 +126,39 @@ TEST_F(SharpCli, ListedSharpEdgesCutOffTheTop) {
   // normal for the top and one for the sides: 8 + 4 vertices.
   write_text(path("cube.obj"), std::string(cube_vertices) + cube_quads);
   write_text(path("edges.txt"), "# the top square\n4 5\n5 6   # comment after a pair\n\n  6 7\n7 4\n");
-  const CliRun run = normals("cube.obj", "out.ply", "--sharp-edges " + path("edges.txt") + " --stats");
+  // With --reorder the listed numbers still name the input's vertices: same result.
+  for (const std::string extra : {"", " --reorder"}) {
+    const CliRun run = normals("cube.obj", "out.ply", "--sharp-edges " + path("edges.txt") + " --stats" + extra);
+    ASSERT_EQ(run.exit_code, 0) << run.out;
+    EXPECT_THAT(run.out, HasSubstr("listed edges        4 (0 not in the mesh)"));
+    const nk::Mesh out = nk::read_mesh(path("out.ply"));
+    EXPECT_EQ(out.vertex_count(), 12u) << extra;
+    std::size_t up = 0;
+    for (std::size_t v = 0; v < out.vertex_count(); ++v) {
+      up += out.normals[v] == nk::Vec3{0, 0, 1};
+      if (out.normals[v] == nk::Vec3{0, 0, 1}) EXPECT_EQ(out.positions[v].z, 1.0f) << extra;  // the top, only
+    }
+    EXPECT_EQ(up, 4u) << extra;
+  }
+}
+
+TEST_F(SharpCli, ListedSharpEdgesFollowTheirVerticesUnderReorder) {
+  // The y = 0 side (vertices 0 1 5 4). --reorder renumbers 1 and 3 (first use: 0 3 2 1 ...), so
+  // edges that were not followed would name {0,3} {3,5} ...: one of them is not in the mesh.
+  write_text(path("cube.obj"), std::string(cube_vertices) + cube_quads);
+  write_text(path("edges.txt"), "0 1\n1 5\n5 4\n4 0\n");
+  const CliRun run = normals("cube.obj", "out.ply", "--sharp-edges " + path("edges.txt") + " --stats --reorder");
   ASSERT_EQ(run.exit_code, 0) << run.out;
   EXPECT_THAT(run.out, HasSubstr("listed edges        4 (0 not in the mesh)"));
   const nk::Mesh out = nk::read_mesh(path("out.ply"));
   EXPECT_EQ(out.vertex_count(), 12u);
-  std::size_t up = 0;
-  for (const nk::Vec3& n : out.normals) up += n == nk::Vec3{0, 0, 1};
-  EXPECT_EQ(up, 4u);
+  std::size_t side = 0;
+  for (std::size_t v = 0; v < out.vertex_count(); ++v) {
+    if (!(out.normals[v] == nk::Vec3{0, -1, 0})) continue;
+    ++side;
+    EXPECT_EQ(out.positions[v].y, 0.0f);
+  }
+  EXPECT_EQ(side, 4u);
 }
 
 TEST_F(SharpCli, BadSharpEdgeFilesExit2NamingFileAndLine) {

@@ -330,3 +330,79 @@ TEST(SplitVertices, Errors) {
 
 }  // namespace
 }  // namespace nk
+
+// --- renumber_vertices and first_use_order ----------------------------------------------------
+
+namespace nk {
+namespace {
+
+TEST(RenumberVertices, FirstUseOrderFollowsTheCornersThenKeepsUnusedVertices) {
+  // Vertex 4 is used by no face; vertex 3 is first used by the second face.
+  const std::vector<Vec3> positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {5, 5, 5}};
+  const std::vector<std::uint32_t> indices = {2, 0, 1, 1, 3, 2};
+  EXPECT_EQ(first_use_order(MeshView{positions, indices, {}}), (std::vector<std::uint32_t>{2, 0, 1, 3, 4}));
+}
+
+TEST(RenumberVertices, EveryVertexAttributeMovesWithItsVertexAndFacesStay) {
+  Mesh mesh;
+  mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}};
+  mesh.indices = {3, 1, 2, 0, 2, 1};
+  mesh.normals = {{0, 0, 1}, {0, 1, 0}, {1, 0, 0}, {0, 0, -1}};
+  mesh.texcoords = {{0, 0}, {1, 0}, {0, 1}, {1, 1}};
+  Property quality{.name = "quality", .values = {10, 11, 12, 13}};
+  Property list{.name = "ring", .is_list = true, .values = {7, 8, 9}, .list_offsets = {0, 0, 1, 1, 3}};
+  mesh.vertex_properties = {quality, list};
+  mesh.face_properties = {Property{.name = "id", .values = {100, 101}}};
+  const std::vector<std::uint32_t> new_to_old = first_use_order(mesh.view());
+  ASSERT_EQ(new_to_old, (std::vector<std::uint32_t>{3, 1, 2, 0}));
+
+  const Mesh out = renumber_vertices(mesh, new_to_old);
+  EXPECT_EQ(out.indices, (std::vector<std::uint32_t>{0, 1, 2, 3, 2, 1}));
+  for (std::size_t n = 0; n < 4; ++n) {
+    const std::uint32_t old_vertex = new_to_old[n];
+    EXPECT_EQ(out.positions[n], mesh.positions[old_vertex]);
+    EXPECT_EQ(out.normals[n], mesh.normals[old_vertex]);
+    EXPECT_EQ(out.texcoords[n], mesh.texcoords[old_vertex]);
+    EXPECT_EQ(out.vertex_properties[0].values[n], 10 + old_vertex);
+  }
+  // Lists: old vertex 3 held {8, 9}, old 1 held {7}, old 2 and 0 none.
+  EXPECT_EQ(out.vertex_properties[1].values, (std::vector<double>{8, 9, 7}));
+  EXPECT_EQ(out.vertex_properties[1].list_offsets, (std::vector<std::uint32_t>{0, 2, 3, 3, 3}));
+  EXPECT_EQ(out.face_properties[0].values, mesh.face_properties[0].values);
+  // Geometry is unchanged up to the numbering: the same normals come out, bitwise, per vertex.
+  const std::vector<Vec3> before = vertex_normals(mesh.view()), after = vertex_normals(out.view());
+  for (std::size_t n = 0; n < 4; ++n) EXPECT_EQ(after[n], before[new_to_old[n]]);
+}
+
+TEST(RenumberVertices, ShuffledSphereComesBackToTheSameNormalsBitwise) {
+  const Mesh sphere = icosphere(4);
+  const Mesh shuffled = shuffle_vertices(sphere, 7);
+  const std::vector<std::uint32_t> order = first_use_order(shuffled.view());
+  const Mesh reordered = renumber_vertices(shuffled, order);
+  const std::vector<Vec3> original = vertex_normals(shuffled.view()), renumbered = vertex_normals(reordered.view());
+  for (std::size_t n = 0; n < order.size(); ++n) ASSERT_EQ(renumbered[n], original[order[n]]) << n;
+  // First use order: scanning the corners meets 0, 1, 2, ... in sequence.
+  std::uint32_t next = 0;
+  for (const std::uint32_t v : reordered.indices) {
+    ASSERT_LE(v, next);
+    if (v == next) ++next;
+  }
+}
+
+TEST(RenumberVertices, ErrorsNameTheEntry) {
+  Mesh mesh;
+  mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  mesh.indices = {0, 1, 2};
+  EXPECT_EQ(error_of([&] { (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 1}); }),
+            "renumber_vertices: the order has 2 entries, but the mesh has 3 vertices");
+  EXPECT_EQ(error_of([&] { (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 3, 1}); }),
+            "renumber_vertices: entry 1 of the order is 3, out of range");
+  EXPECT_EQ(error_of([&] { (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 1, 0}); }),
+            "renumber_vertices: entry 2 of the order is 0, which an earlier entry already names");
+  mesh.normals = {{0, 0, 1}};
+  EXPECT_EQ(error_of([&] { (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 1, 2}); }),
+            "renumber_vertices: 1 normals without normal indices, but 3 vertices");
+}
+
+}  // namespace
+}  // namespace nk

@@ -15,8 +15,8 @@
 # once (bench/peers/make_meshes.cpp); run the floor, normalkit and each peer on the same mesh
 # files, one program at a time (the machine has two cores and other work on it, so nothing
 # runs beside a measurement); the file-to-file comparison (PLY, OBJ, GLB) under /usr/bin/time -v;
-# then the
-# report (bench/peers/report.cpp) after the hand-written intro (bench/peers/benchmarks-intro.md).
+# then the report (bench/peers/report.cpp) after the hand-written intro
+# (bench/peers/benchmarks-intro.md).
 # A program that fails or runs past its time limit is listed under "Not run" and the rest goes on.
 # The whole run took 41 minutes on the 2-core machine while others compiled on it (load ~10);
 # expect a fraction of that on a quiet one.

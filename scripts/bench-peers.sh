@@ -84,7 +84,7 @@ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DNK_BUILD_BENCH=ON -DNK
 # Each target on its own, so that one that does not compile (normalkit's core while it is being
 # written, say) leaves the others usable.
 for target in nk_peer_meshes nk_peer_floor nk_peer_report nk_peer_normalkit nk_peer_openmesh nk_peer_cgal \
-  nk_peer_open3d nk_peer_open3d_ply nk_peer_assimp normalkit; do
+  nk_peer_open3d nk_peer_open3d_file nk_peer_assimp normalkit; do
   cmake --build "$build" --target "$target" -j 2 >>"$log" 2>&1 || say "target $target did not build"
 done
 [[ -x $peers/nk_peer_meshes && -x $peers/nk_peer_report ]] || { say "the mesh maker or the report did not build"; exit 2; }
@@ -107,13 +107,14 @@ scan_raw=$(ls "$data"/refined_elephant-*.raw | head -n 1)
 if ((quick)); then
   meshes=("$data/sphere-1.3M.raw")
   small_meshes=("${meshes[@]}")
-  ply_mesh=
+  # The file-to-file inputs (make_meshes writes .ply, .obj and .glb beside the .raw).
+  file_mesh=$data/sphere-1.3M
 else
   meshes=("$data/sphere-1.3M.raw" "$data/sphere-5.2M.raw" "$data/sphere-5.2M-shuffled.raw" "$data/sphere-21M.raw" "$scan_raw")
   # The meshes on which normalkit measures every weighting; on the others area, angle, uniform
   # (the full sweep on all five takes longer than all the peers together).
   small_meshes=("$data/sphere-1.3M.raw" "$data/sphere-5.2M.raw")
-  ply_mesh=$data/sphere-5.2M.ply
+  file_mesh=$data/sphere-5.2M
 fi
 
 # ---- 3. the measurements ----------------------------------------------------------------
@@ -180,51 +181,80 @@ else
 fi
 
 # ---- 4. file to file -----------------------------------------------------------------------
-# time_file TOOL NOTE PROGRAM ARGS...: three runs under /usr/bin/time -v; wall time and peak RSS.
+# The same sphere as binary PLY, OBJ and GLB, all without normals: read, vertex normals, write
+# the same format, each a whole process. Lines for the report (bench/peers/report.cpp):
+#   file   TOOL WALL_S PEAK_RSS_KIB NOTE FORMAT
+#   phase  TOOL READ_MS NORMALS_MS WRITE_MS [VERTICES TRIANGLES]   (of the file line before)
+#   skip   "file to file (FORMAT): TOOL" REASON
+# time_file FORMAT TOOL NOTE PROGRAM ARGS...: three runs under /usr/bin/time -v; wall time and
+# peak RSS. Phases come from the program's own "phase" line (Open3D) or from the "time NAME
+# X s" lines of `normalkit normals --stats`; they are the last run's.
 time_file() {
-  local tool=$1 note=$2
-  shift 2
-  say "file to file: $tool ..."
+  local format=$1 tool=$2 note=$3
+  shift 3
+  say "file to file ($format): $tool ..."
   for _ in 1 2 3; do
     local tmp
     tmp=$(mktemp)
     if ! /usr/bin/time -v "$@" >"$tmp.out" 2>"$tmp"; then
-      printf 'skip\tfile to file: %s\t%s\n' "$tool" "failed: $(grep -v '^\s' "$tmp" | tail -n 1)" >>"$results"
-      cat "$tmp" >>"$log"
+      # The reason is the program's last message, not time's "Command exited with ..." line.
+      local why
+      why=$(grep -v -e '^\s' -e '^Command ' "$tmp" | tail -n 1)
+      printf 'skip\tfile to file (%s): %s\t%s\n' "$format" "$tool" "failed: ${why:-no message (see $(basename "$log"))}" >>"$results"
+      cat "$tmp.out" "$tmp" >>"$log"
       rm -f "$tmp" "$tmp.out"
       return
     fi
     local wall rss
     wall=$(awk -F': ' '/Elapsed \(wall clock\)/ {n = split($2, t, ":"); s = 0; for (i = 1; i <= n; i++) s = s * 60 + t[i]; print s}' "$tmp")
     rss=$(awk -F': ' '/Maximum resident set size/ {print $2}' "$tmp")
-    printf 'file\t%s\t%s\t%s\t%s\n' "$tool" "$wall" "$rss" "$note" >>"$results"
-    grep '^phase' "$tmp.out" | tail -n 1 >>"$results"
+    printf 'file\t%s\t%s\t%s\t%s\t%s\n' "$tool" "$wall" "$rss" "$note" "$format" >>"$results"
+    if grep -q '^phase' "$tmp.out"; then
+      grep '^phase' "$tmp.out" | tail -n 1 >>"$results"
+    else
+      awk -v tool="$tool" '$1 == "time" && ($2 == "read" || $2 == "normals" || $2 == "write") {ms[$2] = $3 * 1000}
+        END {if (length(ms) == 3) printf "phase\t%s\t%.1f\t%.1f\t%.1f\n", tool, ms["read"], ms["normals"], ms["write"]}' \
+        "$tmp" >>"$results"
+    fi
     rm -f "$tmp" "$tmp.out"
   done
 }
 
-if [[ -n $ply_mesh ]]; then
-  if [[ ! -x /usr/bin/time ]]; then
-    printf 'skip\tfile to file\t/usr/bin/time missing (Debian package time)\n' >>"$results"
-  else
-    if [[ -x $peers/nk_peer_open3d_ply ]]; then
-      time_file "Open3D 0.16 (ReadTriangleMesh, ComputeVertexNormals, WriteTriangleMesh)" \
-        "area weighting; writes normals as double" "$peers/nk_peer_open3d_ply" "$ply_mesh" "$build/o3d-out.ply"
-    else
-      printf 'skip\tfile to file: Open3D\tnot built\n' >>"$results"
+if [[ ! -x /usr/bin/time ]]; then
+  printf 'skip\tfile to file\t/usr/bin/time missing (Debian package time)\n' >>"$results"
+else
+  cli=$build/normalkit
+  [[ -x $cli ]] || cli=$root/build/normalkit
+  # FORMAT, extension, and what Open3D 0.16 does with it (seen by running it; the intro,
+  # bench/peers/benchmarks-intro.md, says more).
+  for entry in "PLY ply its own PLY reader and writer; writes positions and normals as double" \
+    "OBJ obj reads through assimp (with JoinIdenticalVertices); own text writer, f v//vn" \
+    "GLB glb reads through assimp; writes with tinygltf"; do
+    read -r format extension o3d_note <<<"$entry"
+    input=$file_mesh.$extension
+    if [[ ! -f $input ]]; then
+      printf 'skip\tfile to file (%s)\t%s was not made (see %s)\n' "$format" "$(basename "$input")" "$(basename "$log")" >>"$results"
+      continue
     fi
-    cli=$build/normalkit
-    [[ -x $cli ]] || cli=$root/build/normalkit
+    if [[ -x $peers/nk_peer_open3d_file ]]; then
+      time_file "$format" "Open3D 0.16 (ReadTriangleMesh, ComputeVertexNormals, WriteTriangleMesh)" \
+        "area weighting; $o3d_note" "$peers/nk_peer_open3d_file" "$input" "$build/o3d-out.$extension"
+    else
+      printf 'skip\tfile to file (%s): Open3D\tnot built\n' "$format" >>"$results"
+    fi
     if [[ -x $cli ]]; then
-      time_file "normalkit normals --weighting area" "area weighting, all threads" \
-        "$cli" normals "$ply_mesh" -o "$build/nk-out-area.ply" --weighting area
-      time_file "normalkit normals (default: angle)" "angle weighting, all threads" \
-        "$cli" normals "$ply_mesh" -o "$build/nk-out.ply"
+      time_file "$format" "normalkit normals --weighting area" "area weighting, all threads" \
+        "$cli" normals "$input" -o "$build/nk-out-area.$extension" --weighting area --stats
+      # The default weighting on PLY only: what the CLI costs when nobody asks for area.
+      if [[ $format == PLY ]]; then
+        time_file "$format" "normalkit normals (default: angle)" "angle weighting, all threads" \
+          "$cli" normals "$input" -o "$build/nk-out.$extension" --stats
+      fi
     else
-      printf 'skip\tfile to file: normalkit CLI\tbuild/normalkit not built yet\n' >>"$results"
+      printf 'skip\tfile to file (%s): normalkit CLI\tbuild-bench/normalkit and build/normalkit not built\n' "$format" >>"$results"
     fi
-    rm -f "$build/o3d-out.ply" "$build/nk-out-area.ply" "$build/nk-out.ply"
-  fi
+    rm -f "$build/o3d-out.$extension" "$build/nk-out-area.$extension" "$build/nk-out.$extension"
+  done
 fi
 
 # ---- 5. the page ------------------------------------------------------------------------

@@ -186,6 +186,7 @@ fi
 #   file   TOOL WALL_S PEAK_RSS_KIB NOTE FORMAT
 #   phase  TOOL READ_MS NORMALS_MS WRITE_MS [VERTICES TRIANGLES]   (of the file line before)
 #   skip   "file to file (FORMAT): TOOL" REASON
+#   fileinput FORMAT FILE BYTES
 # time_file FORMAT TOOL NOTE PROGRAM ARGS...: three runs under /usr/bin/time -v; wall time and
 # peak RSS. Phases come from the program's own "phase" line (Open3D) or from the "time NAME
 # X s" lines of `normalkit normals --stats`; they are the last run's.
@@ -236,6 +237,7 @@ else
       printf 'skip\tfile to file (%s)\t%s was not made (see %s)\n' "$format" "$(basename "$input")" "$(basename "$log")" >>"$results"
       continue
     fi
+    printf 'fileinput\t%s\t%s\t%s\n' "$format" "$(basename "$input")" "$(stat -c %s "$input")" >>"$results"
     if [[ -x $peers/nk_peer_open3d_file ]]; then
       time_file "$format" "Open3D 0.16 (ReadTriangleMesh, ComputeVertexNormals, WriteTriangleMesh)" \
         "area weighting; $o3d_note" "$peers/nk_peer_open3d_file" "$input" "$build/o3d-out.$extension"

@@ -6,8 +6,10 @@
 // Input lines, tab separated:
 //   result  mesh triangles library method weighting threads build_ms median_ms min_ms runs note
 //   machine key value                       what the numbers were measured on
-//   file    tool wall_s peak_rss_kib note   one file-to-file run (several per tool: median wall)
-//   phase   tool read_ms normals_ms write_ms  printed by the program of the file line before
+//   file    tool wall_s peak_rss_kib note format   one file-to-file run (several per tool and
+//                                           format: median wall); no format (older runs): PLY
+//   phase   tool read_ms normals_ms write_ms [vertices triangles]   of the file line before
+//   fileinput format file bytes             the input of a file-to-file format
 //   skip    what why                        a program that did not run
 // Every ratio is a time divided by another time of the same mesh from the same run: the
 // reference is normalkit's area-weighted vertex_normals on 1 thread (what most peers compute,
@@ -103,9 +105,16 @@ int main(int argc, char** argv) {
   std::ifstream in(argv[1]);
   std::vector<Row> rows;
   std::vector<std::pair<std::string, std::string>> machine, skips;
-  std::map<std::string, std::vector<std::vector<std::string>>> files;
-  std::map<std::string, std::vector<std::string>> phases;
-  std::vector<std::string> file_tools;
+  // File to file, per format (in the order the run met them) and per tool within it.
+  struct FileTool {
+    std::string format, tool;
+    std::vector<std::vector<std::string>> runs;
+    std::vector<std::string> phase;
+  };
+  std::vector<FileTool> file_tools;
+  std::vector<std::string> file_formats;
+  std::map<std::string, std::pair<std::string, double>> file_inputs;  // format -> file, bytes
+  FileTool* last_file = nullptr;
   std::string line;
   while (std::getline(in, line)) {
     const auto f = split(line);
@@ -129,10 +138,19 @@ int main(int argc, char** argv) {
     } else if (f[0] == "skip" && f.size() >= 3) {
       skips.emplace_back(f[1], f[2]);
     } else if (f[0] == "file" && f.size() >= 4) {
-      if (!files.count(f[1])) file_tools.push_back(f[1]);
-      files[f[1]].push_back(f);
-    } else if (f[0] == "phase" && f.size() >= 5 && !file_tools.empty()) {
-      phases[file_tools.back()] = f;  // the phases of the file-to-file run just before
+      const std::string file_format = f.size() > 5 && !f[5].empty() ? f[5] : "PLY";
+      auto it = std::find_if(file_tools.begin(), file_tools.end(),
+                             [&](const FileTool& t) { return t.format == file_format && t.tool == f[1]; });
+      if (it == file_tools.end()) it = file_tools.insert(file_tools.end(), FileTool{file_format, f[1], {}, {}});
+      if (std::find(file_formats.begin(), file_formats.end(), file_format) == file_formats.end()) {
+        file_formats.push_back(file_format);
+      }
+      it->runs.push_back(f);
+      last_file = &*it;  // valid until the next insert, which only a later file line makes
+    } else if (f[0] == "phase" && f.size() >= 5 && last_file) {
+      last_file->phase = f;  // the phases of the file-to-file run just before (the last run's)
+    } else if (f[0] == "fileinput" && f.size() >= 4) {
+      file_inputs[f[1]] = {f[2], number(f[3])};
     }
   }
 
@@ -230,27 +248,98 @@ int main(int argc, char** argv) {
     }
   }
 
+  // File to file. The ratios divide Open3D's wall time and peak memory by those of the same
+  // format's `normalkit normals --weighting area` (the weighting Open3D computes), so each is a
+  // ratio within one run, like the tables above.
   if (!file_tools.empty()) {
-    std::printf("\n## File to file: binary PLY -> vertex normals -> PLY\n\n"
-                "Whole process, median wall time of the runs and the largest peak resident memory "
-                "(/usr/bin/time -v).\n\n| tool | runs | wall s (median) | peak RSS MiB | phases (read / normals / write, ms) | note |\n"
-                "| --- | ---: | ---: | ---: | --- | --- |\n");
-    for (const auto& tool : file_tools) {
+    struct FileSummary {
+      double wall = NAN, rss_mib = NAN;
+      std::size_t runs = 0;
+    };
+    auto summarise = [](const FileTool& t) {
       std::vector<double> walls;
       double rss = 0;
-      std::string note;
-      for (const auto& f : files[tool]) {
+      for (const auto& f : t.runs) {
         walls.push_back(number(f[2]));
         rss = std::max(rss, number(f[3]));
-        if (f.size() > 4) note = f[4];
       }
       std::sort(walls.begin(), walls.end());
-      const double wall = walls.size() % 2 ? walls[walls.size() / 2]
-                                           : 0.5 * (walls[walls.size() / 2 - 1] + walls[walls.size() / 2]);
-      std::string phase = "";
-      if (phases.count(tool)) phase = phases[tool][2] + " / " + phases[tool][3] + " / " + phases[tool][4];
-      std::printf("| %s | %zu | %s | %.0f | %s | %s |\n", tool.c_str(), walls.size(), format("%.2f", wall).c_str(),
-                  rss / 1024, phase.c_str(), note.c_str());
+      const std::size_t n = walls.size();
+      FileSummary s;
+      s.wall = n % 2 ? walls[n / 2] : 0.5 * (walls[n / 2 - 1] + walls[n / 2]);
+      s.rss_mib = rss / 1024;
+      s.runs = n;
+      return s;
+    };
+    auto find_tool = [&](const std::string& name, const std::string& prefix) -> const FileTool* {
+      for (const FileTool& t : file_tools) {
+        if (t.format == name && t.tool.rfind(prefix, 0) == 0) return &t;
+      }
+      return nullptr;
+    };
+    auto kind = [](const std::string& name) -> std::string {
+      if (name == "PLY") return "binary PLY";
+      if (name == "OBJ") return "OBJ (v and f lines)";
+      if (name == "GLB") return "GLB (one primitive, POSITION and indices)";
+      return name;
+    };
+    constexpr double target = 3;  // the performance issue's goal, in wall time
+
+    std::printf("\n## File to file: read, vertex normals, write the same format\n\n"
+                "Whole processes, each run on its own: read the mesh, compute area-weighted vertex normals, write "
+                "the mesh with its normals in the format it came in. The input has no normals. Median wall time "
+                "of the runs and the largest peak resident memory, from `/usr/bin/time -v`. **Target (performance "
+                "issue): the `normalkit` CLI at least %.0f× faster than Open3D in wall time, in every format.** "
+                "*Open3D ÷ normalkit* divides Open3D's number by that of `normalkit normals --weighting area` "
+                "on the same file in the same run (above 1: normalkit is faster, or smaller).\n\n",
+                target);
+    std::printf("| format | input | Open3D wall s | normalkit wall s | Open3D ÷ normalkit, wall | %.0f× target | "
+                "Open3D peak MiB | normalkit peak MiB | Open3D ÷ normalkit, memory |\n"
+                "| --- | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: |\n",
+                target);
+    for (const auto& file_format : file_formats) {
+      const FileTool* open3d = find_tool(file_format, "Open3D");
+      const FileTool* nk = find_tool(file_format, "normalkit normals --weighting area");
+      std::string input = "–";
+      if (file_inputs.count(file_format)) {
+        const auto& [file, bytes] = file_inputs[file_format];
+        input = "`" + file + "` (" + format("%.0f MB", bytes / 1e6) + ")";
+      }
+      const FileSummary o = open3d ? summarise(*open3d) : FileSummary{};
+      const FileSummary n = nk ? summarise(*nk) : FileSummary{};
+      const double wall_ratio = o.wall / n.wall;
+      const std::string met = !std::isfinite(wall_ratio) ? "–" : wall_ratio >= target ? "met" : "**not met**";
+      std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s |\n", kind(file_format).c_str(), input.c_str(),
+                  open3d ? format("%.2f", o.wall).c_str() : "not run", nk ? format("%.2f", n.wall).c_str() : "not run",
+                  ratio(wall_ratio).c_str(), met.c_str(), open3d ? format("%.0f", o.rss_mib).c_str() : "–",
+                  nk ? format("%.0f", n.rss_mib).c_str() : "–", ratio(o.rss_mib / n.rss_mib).c_str());
+    }
+
+    std::printf("\nEvery program, with where its time went (the last run's phases: Open3D's as measured inside "
+                "the program, normalkit's from `--stats`; the rest of the wall time is start-up, exit and "
+                "freeing memory).\n\n"
+                "| format | tool | runs | wall s (median) | peak RSS MiB | Open3D ÷ this, wall | phases (read / normals / "
+                "write, ms) | note |\n| --- | --- | ---: | ---: | ---: | ---: | --- | --- |\n");
+    for (const auto& file_format : file_formats) {
+      const FileTool* open3d = find_tool(file_format, "Open3D");
+      const double open3d_wall = open3d ? summarise(*open3d).wall : NAN;
+      for (const FileTool& t : file_tools) {
+        if (t.format != file_format) continue;
+        const FileSummary s = summarise(t);
+        std::string note = t.runs.back().size() > 4 ? t.runs.back()[4] : "";
+        std::string phase;
+        if (!t.phase.empty()) {
+          phase = t.phase[2] + " / " + t.phase[3] + " / " + t.phase[4];
+          // What the reader made of the file: a reader that does not weld would have computed
+          // the normals of a different (flat-shaded) mesh.
+          if (t.phase.size() >= 7) {
+            note += "; read " + t.phase[5] + " vertices, " + t.phase[6] + " triangles";
+          }
+        }
+        std::printf("| %s | %s | %zu | %s | %.0f | %s | %s | %s |\n", file_format.c_str(), t.tool.c_str(), s.runs,
+                    format("%.2f", s.wall).c_str(), s.rss_mib, &t == open3d ? "–" : ratio(open3d_wall / s.wall).c_str(),
+                    phase.c_str(), note.c_str());
+      }
     }
   }
 

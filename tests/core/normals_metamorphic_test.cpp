@@ -305,6 +305,23 @@ TEST(Metamorphic, FlippedWindingNegatesTriangleNormalsExactly) {
   }
 }
 
+// The triangle kernels evaluate 64 faces at a time in SIMD (triangle_batch.hpp) for most
+// weightings; the polygon path evaluates each triangle alone. Same function, same operation
+// order: a triangle mesh given with face offsets must give the same bits, for every weighting
+// (seven faces dropped, so that the last batch is a partial one).
+TEST(Metamorphic, BatchedTriangleTermsEqualOneAtATimeBitwise) {
+  Mesh t = bumpy_triangles();
+  t.indices.resize(t.indices.size() - 3 * 7);
+  ASSERT_NE(t.face_count() % 64, 0u);
+  Mesh as_polygons = t;
+  as_polygons.face_offsets.resize(t.face_count() + 1);
+  for (std::size_t f = 0; f <= t.face_count(); ++f) as_polygons.face_offsets[f] = std::uint32_t(3 * f);
+  for (Weighting w : all_weightings) {
+    const auto batched = nk::vertex_normals(t.view(), with(w)), single = nk::vertex_normals(as_polygons.view(), with(w));
+    EXPECT_EQ(first_difference(batched, single), batched.size()) << weighting_label(w);
+  }
+}
+
 // ---- thread count ------------------------------------------------------------------------------------
 
 const Mesh& big_sphere() {

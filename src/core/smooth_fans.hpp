@@ -22,9 +22,14 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <span>
 #include <vector>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 #include "corner_terms.hpp"
 #include "normalkit/corners.hpp"
@@ -260,29 +265,31 @@ inline void group_fans_general(std::uint32_t v, const SharpRules& rules, FanScra
   attach_zero_area_corners(s);
 }
 
-// How the edges of one slot meet the others, found by comparing `Width` entries of next and
-// previous at once (no branch per comparison): across its next edge the slot whose previous is
-// the same vertex, and whether that edge or its previous edge has a second face on the same
-// side (then v is not a manifold, consistently wound vertex).
-struct SlotEdges {
-  unsigned arriving_at_next = 0;   // slots whose previous edge is this slot's next edge
-  unsigned leaving_at_next = 0;    // slots whose next edge is it (this slot included)
-  unsigned leaving_at_previous = 0, arriving_at_previous = 0;
-  std::uint32_t partner = 0;       // the arriving slot, when there is exactly one
-};
-
-template <std::size_t Width>
-SlotEdges slot_edges(const std::uint32_t* next, const std::uint32_t* previous, std::uint32_t w, std::uint32_t u) {
-  SlotEdges e;
-  for (std::uint32_t j = 0; j < Width; ++j) {
-    const bool arriving = previous[j] == w;
-    e.arriving_at_next += arriving;
-    e.partner |= arriving ? j : 0;
-    e.leaving_at_next += next[j] == w;
-    e.leaving_at_previous += next[j] == u;
-    e.arriving_at_previous += previous[j] == u;
+// Bit j set when values[j] == x, for j < padded (a multiple of 8; entries past the slots hold
+// FanScratch::no_vertex, which matches no vertex). One vector compare per 8 entries where the
+// build targets AVX2 (AVX-512: per 16), a plain loop elsewhere: the fast path below asks it four
+// questions per corner, and as scalar code those compares were a quarter of corner_normals.
+inline std::uint32_t match_mask(const std::uint32_t* values, std::size_t padded, std::uint32_t x) {
+  std::uint32_t mask = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  const __m512i wanted16 = _mm512_set1_epi32(int(x));
+  std::size_t j = 0;
+  for (; j + 16 <= padded; j += 16)
+    mask |= std::uint32_t(_mm512_cmpeq_epi32_mask(_mm512_loadu_si512(values + j), wanted16)) << j;
+  if (j < padded)
+    mask |= std::uint32_t(_mm256_cmpeq_epi32_mask(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(values + j)),
+                                                  _mm256_set1_epi32(int(x))))
+            << j;
+#elif defined(__AVX2__)
+  const __m256i wanted = _mm256_set1_epi32(int(x));
+  for (std::size_t j = 0; j < padded; j += 8) {
+    const __m256i equal = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(values + j)), wanted);
+    mask |= std::uint32_t(_mm256_movemask_ps(_mm256_castsi256_ps(equal))) << j;
   }
-  return e;
+#else
+  for (std::size_t j = 0; j < padded; ++j) mask |= std::uint32_t(values[j] == x) << j;
+#endif
+  return mask;
 }
 
 // Vertices up to this many corners try the fast path.
@@ -301,14 +308,19 @@ inline bool group_fans_manifold(std::uint32_t v, const SharpRules& rules, FanScr
   bool open_behind[fast_path_corners];        // slot i's previous edge is a boundary
   const std::uint32_t* next = s.next.data();
   const std::uint32_t* previous = s.previous.data();
+  // The vertex qualifies when no two slots share a next vertex and none share a previous one:
+  // then each edge (v, w) has at most one face on each side. Across slot i's next edge is the
+  // slot whose previous is that vertex, if any; its previous edge is open when no slot's next
+  // is its previous.
+  const std::size_t padded = (n + 7) / 8 * 8;
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t w = next[i], u = previous[i];
     if (!s.slots[i].usable || w == v || u == v || w == u) return false;
-    const SlotEdges e = n <= 8 ? slot_edges<8>(next, previous, w, u) : slot_edges<16>(next, previous, w, u);
-    if (e.arriving_at_next > 1 || e.leaving_at_next != 1 || e.leaving_at_previous > 1 || e.arriving_at_previous != 1)
-      return false;
-    partner[i] = e.arriving_at_next == 1 ? e.partner : none;
-    open_behind[i] = e.leaving_at_previous == 0;
+    const std::uint32_t self = std::uint32_t(1) << i;
+    if (match_mask(next, padded, w) != self || match_mask(previous, padded, u) != self) return false;
+    const std::uint32_t arriving = match_mask(previous, padded, w);
+    partner[i] = arriving != 0 ? std::uint32_t(std::countr_zero(arriving)) : none;
+    open_behind[i] = match_mask(next, padded, u) == 0;
   }
   for (std::uint32_t i = 0; i < n; ++i) {
     if (open_behind[i]) count_boundary_edge(rules, v, previous[i], counts);

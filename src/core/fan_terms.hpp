@@ -81,6 +81,7 @@ struct FaceCache {
     std::uint32_t face = empty;
     float length = 0;  // 0: zero area
     Vec3 direction;
+    Vec3 unit;         // direction / length: computed once per face, not at each of its corners
     float weight[max_corners] = {};
   };
   std::vector<Entry> entries = std::vector<Entry>(capacity);
@@ -93,6 +94,8 @@ template <typename Evaluator>
 [[gnu::noinline]] void fill_entry(const Evaluator& evaluate, std::uint32_t f, FaceCache::Entry& entry) {
   entry.face = f;
   if (!evaluate(f, entry.direction, entry.length, entry.weight)) entry.length = 0;
+  // Unit directions have length exactly 1: no division, and the same value.
+  entry.unit = entry.length == 1.0f ? entry.direction : entry.direction * (1.0f / entry.length);
 }
 
 // Fills scratch.slots with the corners of vertex v in ascending corner order, their
@@ -115,18 +118,18 @@ void gather_slots(const Topology& topology, const Evaluator& evaluate, std::uint
       FaceCache::Entry& entry = cache.entries[slot.face & (FaceCache::capacity - 1)];
       if (entry.face != slot.face) fill_entry(evaluate, slot.face, entry);
       slot.direction = entry.direction, slot.length = entry.length, slot.weight = entry.weight[k];
+      slot.unit = entry.unit;
     } else {
       cache.spare_weights.resize(size);
       if (!evaluate(slot.face, slot.direction, slot.length, cache.spare_weights.data())) slot.length = 0;
       slot.weight = cache.spare_weights[k];
+      if (want_units && slot.length > 0)
+        slot.unit = slot.length == 1.0f ? slot.direction : slot.direction * (1.0f / slot.length);
     }
     slot.usable = slot.length > 0;
     if (!slot.usable) {
       slot.direction = Vec3{}, slot.weight = 0;
       counts.degenerate_faces += k == 0;
-    } else if (want_units) {
-      // Unit directions have length exactly 1: no division, and the same value.
-      slot.unit = slot.length == 1.0f ? slot.direction : slot.direction * (1.0f / slot.length);
     }
   }
 }

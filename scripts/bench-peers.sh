@@ -230,7 +230,7 @@ else
   # bench/peers/benchmarks-intro.md, says more).
   for entry in "PLY ply its own PLY reader and writer; writes positions and normals as double" \
     "OBJ obj reads through assimp (with JoinIdenticalVertices); own text writer, f v//vn" \
-    "GLB glb reads through assimp; writes with tinygltf"; do
+    "GLB glb reads through assimp; writes with tinygltf, the buffer as base64 inside the JSON chunk"; do
     read -r format extension o3d_note <<<"$entry"
     input=$file_mesh.$extension
     if [[ ! -f $input ]]; then

@@ -36,9 +36,10 @@ int main(int argc, char** argv) {
 
   open3d::geometry::TriangleMesh mesh;
   auto start = bench::Clock::now();
-  if (!open3d::io::ReadTriangleMesh(argv[1], mesh) || mesh.triangles_.empty()) {
+  const bool read = open3d::io::ReadTriangleMesh(argv[1], mesh);
+  if (!read || mesh.triangles_.empty()) {
     std::fprintf(stderr, "Open3D 0.16 io::ReadTriangleMesh cannot read %s (%s)\n", argv[1],
-                 mesh.triangles_.empty() ? "no triangles read" : "returned false");
+                 read ? "it returned true, but with no triangles" : "it returned false");
     return 2;
   }
   const double read_ms = bench::elapsed_ms(start);

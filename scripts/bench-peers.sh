@@ -19,7 +19,8 @@
 # (bench/peers/benchmarks-intro.md).
 # A program that fails or runs past its time limit is listed under "Not run" and the rest goes on.
 # The whole run took 41 minutes on the 2-core machine while others compiled on it (load ~10);
-# expect a fraction of that on a quiet one.
+# expect a fraction of that on a quiet one. OBJ and GLB in the file-to-file step came later; from
+# the --quick run they should add about 5 minutes, most of it Open3D reading OBJ through assimp.
 set -uo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)

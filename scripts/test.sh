@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The whole test suite, from a fresh Debian 12 machine (as root): set-up, build, the GoogleTest
-# suite through CTest, a short fuzz run of the four parsers. With CI=true also the suite again
+# suite through CTest, a short fuzz run of the five parsers. With CI=true also the suite again
 # built with AddressSanitizer + UndefinedBehaviorSanitizer, and warnings are errors.
 set -euo pipefail
 cd "$(dirname "$0")/.."

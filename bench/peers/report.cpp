@@ -150,7 +150,9 @@ int main(int argc, char** argv) {
     } else if (f[0] == "phase" && f.size() >= 5 && last_file) {
       last_file->phase = f;  // the phases of the file-to-file run just before (the last run's)
     } else if (f[0] == "fileinput" && f.size() >= 4) {
+      // Listed even when nothing ran on it, so a format every program failed on still has a row.
       file_inputs[f[1]] = {f[2], number(f[3])};
+      if (std::find(file_formats.begin(), file_formats.end(), f[1]) == file_formats.end()) file_formats.push_back(f[1]);
     }
   }
 
@@ -251,7 +253,7 @@ int main(int argc, char** argv) {
   // File to file. The ratios divide Open3D's wall time and peak memory by those of the same
   // format's `normalkit normals --weighting area` (the weighting Open3D computes), so each is a
   // ratio within one run, like the tables above.
-  if (!file_tools.empty()) {
+  if (!file_formats.empty()) {
     struct FileSummary {
       double wall = NAN, rss_mib = NAN;
       std::size_t runs = 0;

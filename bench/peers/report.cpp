@@ -187,6 +187,75 @@ int main(int argc, char** argv) {
                 load, cpus);
   }
 
+  // The performance issue's targets, each as a ratio within this run (2 threads for normalkit,
+  // as the issue asks; peers as shipped), on the 5.2 M sphere unless said otherwise.
+  auto find_row = [&](const std::string& mesh, const std::string& library, const std::string& method,
+                      const std::string& weighting, int thread_count) -> const Row* {
+    for (const Row& r : rows)
+      if (r.mesh == mesh && r.library == library && r.method == method && r.weighting == weighting &&
+          r.threads == thread_count && std::isfinite(r.median_ms))
+        return &r;
+    return nullptr;
+  };
+  auto starts = [](const std::string& text, const std::string& prefix) { return text.rfind(prefix, 0) == 0; };
+  {
+    const std::string main_mesh = "sphere-5.2M";
+    const Row* area = find_row(main_mesh, "normalkit", "vertex_normals", "area", 2);
+    std::printf("\n## Targets\n\nFrom this run's medians; normalkit on 2 threads, peers as shipped. A ratio above 1 "
+                "means normalkit is faster (or, for the floor and the weightings, how many times the reference "
+                "normalkit needs).\n\n| target | measured | status |\n| --- | --- | --- |\n");
+    auto target_line = [&](const std::string& what, double value, double goal, bool at_least, const std::string& how) {
+      const std::string status = !std::isfinite(value) ? "not measured"
+                                 : (at_least ? value >= goal : value <= goal) ? "met" : "**not met**";
+      std::printf("| %s | %s %s | %s |\n", what.c_str(), ratio(value).c_str(), how.c_str(), status.c_str());
+    };
+    if (area) {
+      const Row* fastest = nullptr;
+      for (const Row& r : rows)
+        if (r.mesh == main_mesh && r.library != "normalkit" && r.library != "floor" && std::isfinite(r.median_ms) &&
+            r.weighting.find("crease") == std::string::npos && (!fastest || r.median_ms < fastest->median_ms))
+          fastest = &r;
+      if (fastest)
+        target_line("area-weighted vertex normals ≥ 8× faster than the fastest peer", fastest->median_ms / area->median_ms, 8,
+             true, "(" + fastest->library + " " + fastest->method + " " + ms(fastest->median_ms) + " ms ÷ " +
+                       ms(area->median_ms) + " ms)");
+      if (const Row* floor2 = find_row(main_mesh, "floor", "streaming read + write", "-", 2))
+        target_line("area-weighted vertex normals within 4× of the memory-traffic floor", area->median_ms / floor2->median_ms,
+             4, false, "(" + ms(area->median_ms) + " ms ÷ floor " + ms(floor2->median_ms) + " ms)");
+      double worst = 0;
+      std::string worst_name;
+      for (const Row& r : rows)
+        if (r.mesh == main_mesh && r.library == "normalkit" && r.method == "vertex_normals" && r.threads == 2 &&
+            r.weighting != "area" && std::isfinite(r.median_ms) && r.median_ms / area->median_ms > worst)
+          worst = r.median_ms / area->median_ms, worst_name = r.weighting;
+      if (!worst_name.empty())
+        target_line("every other weighting within 2× of area weighting", worst, 2, false, "(slowest: " + worst_name + ")");
+      if (const Row* reused = find_row(main_mesh, "normalkit", "vertex_normals, reused Topology", "area", 2))
+        target_line("reused Topology ≥ 1.5× faster than from scratch", area->median_ms / reused->median_ms, 1.5, true,
+             "(" + ms(area->median_ms) + " ÷ " + ms(reused->median_ms) + " ms)");
+      if (const Row* corner = find_row(main_mesh, "normalkit", "corner_normals, crease 30°", "area", 2))
+        target_line("corner normals at 30° within 3× of vertex normals (sharp-features issue)",
+             corner->median_ms / area->median_ms, 3, false, "(" + ms(corner->median_ms) + " ÷ " + ms(area->median_ms) + " ms)");
+      if (const Row* shuffled = find_row(main_mesh + "-shuffled", "normalkit", "vertex_normals", "area", 2))
+        std::printf("| cache-hostile order: state the slowdown | %s (shuffled ÷ ordered, %s ÷ %s ms); `--reorder` "
+                    "offered | stated |\n",
+                    ratio(shuffled->median_ms / area->median_ms).c_str(), ms(shuffled->median_ms).c_str(),
+                    ms(area->median_ms).c_str());
+    }
+    // Corner normals against the crease-aware peers, on every mesh both ran on.
+    for (const auto& m : meshes) {
+      const Row* corner = find_row(m, "normalkit", "corner_normals, crease 30°", "area", 2);
+      if (!corner) continue;
+      for (const Row& r : rows) {
+        if (r.mesh != m || !std::isfinite(r.median_ms) || r.weighting.find("crease 30") == std::string::npos) continue;
+        if (!starts(r.library, "three.js") && !starts(r.library, "assimp")) continue;
+        target_line("corner normals at 30° ≥ 20× faster than " + r.library + " " + r.method + " (" + m + ")",
+             r.median_ms / corner->median_ms, 20, true,
+             "(" + ms(r.median_ms) + " ÷ " + ms(corner->median_ms) + " ms)");
+      }
+    }
+  }
+
   // Overview: one line per method, one column per mesh, "ms (÷ nk area 1T)". Then the same for
   // normalkit's every weighting.
   auto matrix = [&](bool overview) {

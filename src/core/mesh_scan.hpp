@@ -45,7 +45,7 @@ BlockBounds check_indices(const MeshView& mesh);
 // ranges, in parallel. Which partition is chosen may depend on the thread count; kernels that
 // use it must give each vertex the same result whatever its range (they sum in face order).
 template <typename Body>
-void for_vertex_ranges(std::size_t vertex_count, const BlockBounds& bounds, const Body& body);
+void for_vertex_ranges(std::size_t vertex_count, std::size_t face_count, const BlockBounds& bounds, const Body& body);
 
 // How many vertex ranges for_vertex_ranges makes on `threads` threads. A task scans every
 // block whose vertex bounds meet its range, so extra ranges cost rescanned blocks; they pay

@@ -9,10 +9,9 @@
 namespace nk::detail {
 
 template <typename Body>
-void for_vertex_ranges(std::size_t vertex_count, const BlockBounds& bounds, const Body& body) {
+void for_vertex_ranges(std::size_t vertex_count, std::size_t face_count, const BlockBounds& bounds, const Body& body) {
   const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
-  const std::size_t faces = bounds.block_count() * faces_per_block;
-  if (threads == 1 || faces < parallel_face_threshold) {
+  if (threads == 1 || face_count < parallel_face_threshold) {
     body(std::uint32_t(0), std::uint32_t(vertex_count));
     return;
   }

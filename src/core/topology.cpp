@@ -62,13 +62,13 @@ Topology Topology::build(const MeshView& input, const TopologyOptions& options) 
   const std::size_t vertices = topology.vertex_count_;
   topology.corner_offsets_.assign(vertices + 1, 0);
   std::uint32_t* offsets = topology.corner_offsets_.data();
-  detail::for_vertex_ranges(vertices, bounds, [&](std::uint32_t first, std::uint32_t end) {
+  detail::for_vertex_ranges(vertices, mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
     for_corners_in_range(mesh, bounds, first, end, [&](std::uint32_t, std::uint32_t v) { ++offsets[v + 1]; });
   });
   std::partial_sum(topology.corner_offsets_.begin(), topology.corner_offsets_.end(), topology.corner_offsets_.begin());
   topology.vertex_corners_.resize(mesh.indices.size());
   std::uint32_t* corners = topology.vertex_corners_.data();
-  detail::for_vertex_ranges(vertices, bounds, [&](std::uint32_t first, std::uint32_t end) {
+  detail::for_vertex_ranges(vertices, mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
     // Each task advances its own vertices' cursors: copy of the offsets for its range.
     std::vector<std::uint32_t> cursor(offsets + first, offsets + end);
     for_corners_in_range(mesh, bounds, first, end,

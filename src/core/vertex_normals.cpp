@@ -174,7 +174,7 @@ void accumulate_vertex_sums(const MeshView& mesh, const BlockBounds& bounds, Wei
                             std::span<Vec3> sums, std::span<float> magnitudes, std::size_t& degenerate_faces) {
   degenerate_faces = 0;
   std::mutex mutex;
-  for_vertex_ranges(mesh.vertex_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
+  for_vertex_ranges(mesh.vertex_count(), mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
     // Each task clears its own range: in parallel, and the first touch of fresh pages happens
     // on the thread that then uses them.
     std::fill(sums.begin() + first, sums.begin() + end, Vec3{});

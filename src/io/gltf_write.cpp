@@ -433,9 +433,17 @@ void rebuild_triangle_primitives(Output& out, const Mesh& mesh, const GltfSource
                                  k, ref.mesh, ref.primitive));
     std::vector<std::uint32_t> corners;
     for (const std::uint32_t f : faces[k]) append_fan(mesh, f, corners);
-    PrimitiveBuild build{mesh, properties, corners};
-    std::sort(build.vertices.begin(), build.vertices.end());
-    build.vertices.erase(std::unique(build.vertices.begin(), build.vertices.end()), build.vertices.end());
+    // The primitive's vertices, ascending: marked, then collected over the range the corners
+    // span (a primitive's vertices are a compact block of the mesh's, so this is linear where
+    // sorting the corners was a second of a 5 M-triangle GLB write).
+    PrimitiveBuild build{mesh, properties, {}};
+    std::uint32_t lowest = std::numeric_limits<std::uint32_t>::max(), highest = 0;
+    for (const std::uint32_t v : corners) {
+      local[v] = 0;
+      lowest = std::min(lowest, v), highest = std::max(highest, v);
+    }
+    for (std::size_t v = lowest; v <= highest; ++v)
+      if (local[v] == 0) build.vertices.push_back(std::uint32_t(v));
     for (std::size_t i = 0; i < build.vertices.size(); ++i) local[build.vertices[i]] = std::uint32_t(i);
     for (std::uint32_t& corner : corners) corner = local[corner];
     rebuild_primitive(out, source.model, ref, build, corners);

@@ -5,6 +5,8 @@
 // owns. Every vertex therefore sums its terms in ascending face order whatever the partition,
 // so 1, 2 and N threads give bitwise-identical results, with no atomics and no per-thread
 // copies of the output. A face whose corners fall in two ranges is evaluated by both tasks.
+// Triangle terms are evaluated 64 faces at a time in SIMD (triangle_batch.hpp) for the
+// weightings where that pays, one face at a time for Area and Uniform.
 #include <cmath>
 #include <memory>
 #include <mutex>

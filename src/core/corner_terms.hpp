@@ -48,13 +48,17 @@ inline float length(const Vec3& a) { return std::sqrt(dot(a, a)); }
 // to u^15 has truncation error below tan(pi/8)^17 / 17 < 2e-8 rad. Measured against double
 // atan2 over 10^7 random arguments and the unit circle, the float result is within 2.8e-7 rad (1.6e-5 degrees)
 // (tests/core/fast_angle_test.cpp), about one float ulp of pi.
+// One division: the reduced argument (t - 1)/(t + 1) with t = n/d is (n - d)/(n + d), and whether
+// to reduce (t > tan(pi/8)) is decided on n and d directly. (Two divisions per angle were the
+// cost of angle weighting: six per triangle.)
 inline float fast_angle(float y, float x) {
   const float ax = std::fabs(x);
   const bool steep = y > ax;
   const float numerator = steep ? ax : y, denominator = steep ? y : ax;
-  const float t = denominator > 0 ? numerator / denominator : 0.0f;
-  const bool reduce = t > 0.41421356f;
-  const float u = reduce ? (t - 1.0f) / (t + 1.0f) : t;
+  const bool reduce = numerator > 0.41421356f * denominator;
+  const float top = reduce ? numerator - denominator : numerator;
+  const float bottom = reduce ? numerator + denominator : denominator;
+  const float u = bottom > 0 ? top / bottom : 0.0f;
   const float u2 = u * u;
   float series = -1.0f / 15;
   series = series * u2 + 1.0f / 13;

@@ -5,9 +5,10 @@
 // 385 ms in faults alone against 12 ms when the same memory is asked for as 2 MiB huge pages
 // (Linux transparent huge pages, THP, in its common "madvise" mode: only memory marked with
 // madvise(MADV_HUGEPAGE) gets them). Topology::build, which allocates several arrays the size of
-// the index buffer, was dominated by those faults (docs/benchmarks.md).
+// the index buffer, was dominated by those faults (docs/normals.md, Memory).
 //
-// allocate_large(bytes) returns memory from malloc's family (release it with std::free); blocks
+// allocate_large(bytes) returns memory from malloc's family (release it with release_large, which
+// is std::free); blocks
 // of at least large_allocation_bytes are 2 MiB aligned and marked for huge pages. Elsewhere, or
 // when the kernel declines, it is ordinary memory. HugePageAllocator<T> wraps it for containers.
 #pragma once

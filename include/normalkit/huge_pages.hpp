@@ -8,9 +8,9 @@
 // the index buffer, was dominated by those faults (docs/normals.md, Memory).
 //
 // allocate_large(bytes) returns memory from malloc's family (release it with release_large, which
-// is std::free); blocks
-// of at least large_allocation_bytes are 2 MiB aligned and marked for huge pages. Elsewhere, or
-// when the kernel declines, it is ordinary memory. HugePageAllocator<T> wraps it for containers.
+// is std::free); blocks of at least large_allocation_bytes are 2 MiB aligned and marked for huge
+// pages. Elsewhere, or when the kernel declines, it is ordinary memory. HugePageAllocator<T>
+// wraps it for containers.
 #pragma once
 
 #include <cstddef>

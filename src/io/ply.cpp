@@ -936,42 +936,20 @@ bool read_fixed_element(BinarySource& source, ElementFill& fill, Mesh& mesh) {
     const char* column_base = base + offsets[p];
     const ScalarType type = element.properties[p].type;
     if (xyz_done && p + 1 >= xyz_done && p + 1 < xyz_done + 3) continue;
-    auto into_float = [&](auto member) {
-      return [&, member](std::size_t i, auto value) { member(i) = static_cast<float>(value); };
+    // Every float target is one component of one per-vertex array.
+    auto copy_into = [&](auto& array, auto component) {
+      copy_column_of_type(type, column_base, stride, count, swap,
+                          [&](std::size_t i, auto value) { array[i].*component = static_cast<float>(value); });
     };
     switch (route.target) {
-      case Target::PositionX:
-        copy_column_of_type(type, column_base, stride, count, swap,
-                            into_float([&](std::size_t i) -> float& { return mesh.positions[i].x; }));
-        break;
-      case Target::PositionY:
-        copy_column_of_type(type, column_base, stride, count, swap,
-                            into_float([&](std::size_t i) -> float& { return mesh.positions[i].y; }));
-        break;
-      case Target::PositionZ:
-        copy_column_of_type(type, column_base, stride, count, swap,
-                            into_float([&](std::size_t i) -> float& { return mesh.positions[i].z; }));
-        break;
-      case Target::NormalX:
-        copy_column_of_type(type, column_base, stride, count, swap,
-                            into_float([&](std::size_t i) -> float& { return mesh.normals[i].x; }));
-        break;
-      case Target::NormalY:
-        copy_column_of_type(type, column_base, stride, count, swap,
-                            into_float([&](std::size_t i) -> float& { return mesh.normals[i].y; }));
-        break;
-      case Target::NormalZ:
-        copy_column_of_type(type, column_base, stride, count, swap,
-                            into_float([&](std::size_t i) -> float& { return mesh.normals[i].z; }));
-        break;
-      case Target::TexcoordU:
-        copy_column_of_type(type, column_base, stride, count, swap,
-                            into_float([&](std::size_t i) -> float& { return mesh.texcoords[i].x; }));
-        break;
-      case Target::TexcoordV:
-        copy_column_of_type(type, column_base, stride, count, swap,
-                            into_float([&](std::size_t i) -> float& { return mesh.texcoords[i].y; }));
-        break;
+      case Target::PositionX: copy_into(mesh.positions, &Vec3::x); break;
+      case Target::PositionY: copy_into(mesh.positions, &Vec3::y); break;
+      case Target::PositionZ: copy_into(mesh.positions, &Vec3::z); break;
+      case Target::NormalX: copy_into(mesh.normals, &Vec3::x); break;
+      case Target::NormalY: copy_into(mesh.normals, &Vec3::y); break;
+      case Target::NormalZ: copy_into(mesh.normals, &Vec3::z); break;
+      case Target::TexcoordU: copy_into(mesh.texcoords, &Vec2::x); break;
+      case Target::TexcoordV: copy_into(mesh.texcoords, &Vec2::y); break;
       case Target::Column: {
         std::vector<double>& values = fill.columns[route.column].values;
         copy_column_of_type(type, column_base, stride, count, swap,

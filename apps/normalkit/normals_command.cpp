@@ -207,9 +207,10 @@ OrientReport orient_mesh(Mesh& mesh, bool weld) {
 // in the one normal computation (docs/benchmarks.md).
 void reorder_vertices(Mesh& mesh, std::vector<std::array<std::uint32_t, 2>>& sharp_edges) {
   const std::vector<std::uint32_t> new_to_old = first_use_order(mesh.view());
+  mesh = renumber_vertices(std::move(mesh), new_to_old);
+  if (sharp_edges.empty()) return;  // the inverse order is only needed for them
   std::vector<std::uint32_t> old_to_new(new_to_old.size());
   for (std::size_t n = 0; n < new_to_old.size(); ++n) old_to_new[new_to_old[n]] = std::uint32_t(n);
-  mesh = renumber_vertices(std::move(mesh), new_to_old);
   for (auto& edge : sharp_edges) edge = {old_to_new[edge[0]], old_to_new[edge[1]]};
 }
 

@@ -88,14 +88,19 @@ struct FaceCache {
   std::vector<float> spare_weights;  // for faces too large for an entry
 };
 
+// The unit normal of a term's direction. Unit directions have length exactly 1: no division,
+// and the same value.
+inline Vec3 unit_direction(const Vec3& direction, float length) {
+  return length == 1.0f ? direction : direction * (1.0f / length);
+}
+
 // Evaluates face f into a cache entry. Kept out of line on purpose: inside gather_slots the
 // compiler stops inlining the angle function (three calls per face); alone it inlines it.
 template <typename Evaluator>
 [[gnu::noinline]] void fill_entry(const Evaluator& evaluate, std::uint32_t f, FaceCache::Entry& entry) {
   entry.face = f;
   if (!evaluate(f, entry.direction, entry.length, entry.weight)) entry.length = 0;
-  // Unit directions have length exactly 1: no division, and the same value.
-  entry.unit = entry.length == 1.0f ? entry.direction : entry.direction * (1.0f / entry.length);
+  entry.unit = unit_direction(entry.direction, entry.length);  // once per face, not per corner
 }
 
 // Fills scratch.slots with the corners of vertex v in ascending corner order, their
@@ -123,8 +128,7 @@ void gather_slots(const Topology& topology, const Evaluator& evaluate, std::uint
       cache.spare_weights.resize(size);
       if (!evaluate(slot.face, slot.direction, slot.length, cache.spare_weights.data())) slot.length = 0;
       slot.weight = cache.spare_weights[k];
-      if (want_units && slot.length > 0)
-        slot.unit = slot.length == 1.0f ? slot.direction : slot.direction * (1.0f / slot.length);
+      if (want_units && slot.length > 0) slot.unit = unit_direction(slot.direction, slot.length);
     }
     slot.usable = slot.length > 0;
     if (!slot.usable) {

@@ -233,12 +233,18 @@ int main(int argc, char** argv) {
       if (const Row* reused = find_row(main_mesh, "normalkit", "vertex_normals, reused Topology", "area", 2))
         target_line("reused Topology ≥ 1.5× faster than from scratch", area->median_ms / reused->median_ms, 1.5, true,
              "(" + ms(area->median_ms) + " ÷ " + ms(reused->median_ms) + " ms)");
+      const Row* shuffled_area = find_row(main_mesh + "-shuffled", "normalkit", "vertex_normals", "area", 2);
+      if (const Row* reused = find_row(main_mesh + "-shuffled", "normalkit", "vertex_normals, reused Topology", "area", 2);
+          reused && shuffled_area)
+        target_line("reused Topology ≥ 1.5× faster than from scratch, shuffled mesh",
+                    shuffled_area->median_ms / reused->median_ms, 1.5, true,
+                    "(" + ms(shuffled_area->median_ms) + " ÷ " + ms(reused->median_ms) + " ms)");
       if (const Row* corner = find_row(main_mesh, "normalkit", "corner_normals, crease 30°", "area", 2))
         target_line("corner normals at 30° within 3× of vertex normals (sharp-features issue)",
              corner->median_ms / area->median_ms, 3, false, "(" + ms(corner->median_ms) + " ÷ " + ms(area->median_ms) + " ms)");
-      if (const Row* shuffled = find_row(main_mesh + "-shuffled", "normalkit", "vertex_normals", "area", 2))
-        std::printf("| cache-hostile order: state the slowdown | %s (shuffled ÷ ordered, %s ÷ %s ms); `--reorder` "
-                    "offered | stated |\n",
+      if (const Row* shuffled = shuffled_area)
+        std::printf("| cache-hostile order: state the slowdown | %s (shuffled ÷ ordered, %s ÷ %s ms); `vertex_normals` "
+                    "renumbers a copy itself, `--reorder` offered | stated |\n",
                     ratio(shuffled->median_ms / area->median_ms).c_str(), ms(shuffled->median_ms).c_str(),
                     ms(area->median_ms).c_str());
     }

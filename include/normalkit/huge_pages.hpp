@@ -10,11 +10,14 @@
 // allocate_large(bytes) returns memory from malloc's family (release it with release_large, which
 // is std::free); blocks of at least large_allocation_bytes are 2 MiB aligned and marked for huge
 // pages. Elsewhere, or when the kernel declines, it is ordinary memory. HugePageAllocator<T>
-// wraps it for containers.
+// wraps it for containers; LargeBuffer<T> is an uninitialised array of it for scratch space that
+// is filled in parallel (a vector would zero it first, on one thread).
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <new>
+#include <type_traits>
 
 namespace nk {
 
@@ -49,6 +52,24 @@ void release_large(void* p) noexcept;
 template <typename T>
 void HugePageAllocator<T>::deallocate(T* p, std::size_t) noexcept {
   release_large(p);
+}
+
+struct LargeRelease {
+  void operator()(void* p) const noexcept { release_large(p); }
+};
+
+template <typename T>
+using LargeBuffer = std::unique_ptr<T[], LargeRelease>;
+
+// n uninitialised elements of an implicit-lifetime type (float, Vec3, ...); std::bad_alloc when
+// out of memory.
+template <typename T>
+LargeBuffer<T> make_large_buffer(std::size_t n) {
+  static_assert(std::is_trivially_copyable_v<T> && std::is_trivially_destructible_v<T>);
+  if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+  LargeBuffer<T> buffer(static_cast<T*>(allocate_large(n * sizeof(T))));
+  if (!buffer) throw std::bad_alloc();
+  return buffer;
 }
 
 }  // namespace nk

@@ -56,6 +56,15 @@ class Topology {
   std::span<const std::uint32_t> block_min_vertex() const { return block_min_; }
   std::span<const std::uint32_t> block_max_vertex() const { return block_max_; }
 
+  // Only when the faces visit the vertices in a cache-hostile order (a shuffled mesh; see
+  // docs/normals.md, Vertex order), else empty: the vertices in order of first use
+  // (new -> old), indices() renumbered into that order, and their block bounds. The vertex
+  // normal kernels scatter into that order instead, which changes no result. Internal to them.
+  std::span<const std::uint32_t> first_use_order() const { return first_use_order_; }
+  std::span<const std::uint32_t> first_use_indices() const { return first_use_indices_; }
+  std::span<const std::uint32_t> first_use_block_min_vertex() const { return first_use_block_min_; }
+  std::span<const std::uint32_t> first_use_block_max_vertex() const { return first_use_block_max_; }
+
  private:
   // Arrays the size of the index buffer: on huge pages (huge_pages.hpp), where building them
   // would otherwise be mostly page faults.
@@ -71,6 +80,10 @@ class Topology {
   std::size_t welded_vertices_ = 0;
   std::vector<std::uint32_t> block_min_;
   std::vector<std::uint32_t> block_max_;
+  Indices first_use_order_;
+  Indices first_use_indices_;
+  std::vector<std::uint32_t> first_use_block_min_;
+  std::vector<std::uint32_t> first_use_block_max_;
 };
 
 }  // namespace nk

@@ -27,6 +27,7 @@
 #include <tbb/parallel_for.h>
 
 #include "mesh_scan.hpp"
+#include "vertex_order.hpp"
 #include "normalkit/error.hpp"
 
 namespace nk {
@@ -296,16 +297,8 @@ SplitMesh split_vertices(Mesh mesh, std::span<const Vec3> corner_normals) {
 
 std::vector<std::uint32_t> first_use_order(const MeshView& mesh) {
   validate(mesh);
-  std::vector<std::uint8_t> seen(mesh.vertex_count(), 0);
-  std::vector<std::uint32_t> order;
-  order.reserve(mesh.vertex_count());
-  for (const std::uint32_t v : mesh.indices) {
-    if (seen[v]) continue;
-    seen[v] = 1;
-    order.push_back(v);
-  }
-  for (std::size_t v = 0; v < seen.size(); ++v)
-    if (!seen[v]) order.push_back(std::uint32_t(v));
+  std::vector<std::uint32_t> order(mesh.vertex_count());
+  detail::first_use_order(mesh.indices, mesh.vertex_count(), order, {});
   return order;
 }
 

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "mesh_scan.hpp"
+#include "vertex_order.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/weld.hpp"
 
@@ -83,6 +84,16 @@ Topology Topology::build(const MeshView& input, const TopologyOptions& options) 
   }
   topology.block_min_ = std::move(bounds.min_vertex);
   topology.block_max_ = std::move(bounds.max_vertex);
+
+  if (detail::visits_vertices_poorly(mesh)) {
+    topology.first_use_order_.resize(vertices);
+    topology.first_use_indices_.resize(mesh.indices.size());
+    detail::first_use_order(mesh.indices, vertices, topology.first_use_order_, topology.first_use_indices_);
+    detail::BlockBounds renumbered = detail::check_indices(
+        {mesh.positions, topology.first_use_indices_, mesh.face_offsets});
+    topology.first_use_block_min_ = std::move(renumbered.min_vertex);
+    topology.first_use_block_max_ = std::move(renumbered.max_vertex);
+  }
   return topology;
 }
 

@@ -13,6 +13,7 @@
 #include <string>
 
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
 #include "corner_terms.hpp"
@@ -21,6 +22,7 @@
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/topology.hpp"
 #include "normalkit/weld.hpp"
+#include "vertex_order.hpp"
 #include "vertex_sums.hpp"
 
 namespace nk::detail {
@@ -251,20 +253,52 @@ void check_output(std::size_t got, std::size_t want, const char* what) {
                 std::to_string(want) + " " + what);
 }
 
-Diagnostics compute(const MeshView& mesh, const detail::BlockBounds& bounds, float scale, std::span<Vec3> out,
-                    const NormalOptions& options) {
+Diagnostics compute_in_given_order(const MeshView& mesh, const detail::BlockBounds& bounds, float scale,
+                                   std::span<Vec3> out, const NormalOptions& options) {
   Diagnostics diagnostics;
-  // Not value-initialised: accumulate_vertex_sums clears it in parallel.
-  struct Release {
-    void operator()(float* p) const noexcept { release_large(p); }
-  };
-  const std::unique_ptr<float[], Release> magnitudes(static_cast<float*>(allocate_large(out.size() * sizeof(float))));
-  if (!magnitudes) throw std::bad_alloc();
+  // Not initialised: accumulate_vertex_sums clears it in parallel.
+  const LargeBuffer<float> magnitudes = make_large_buffer<float>(out.size());
   const std::span<float> magnitude_span(magnitudes.get(), out.size());
   detail::accumulate_vertex_sums(mesh, bounds, options.weighting, scale, out, magnitude_span,
                                  diagnostics.degenerate_faces);
   detail::finish_vertex_normals(mesh, options.weighting, scale, out, magnitude_span, diagnostics);
   return diagnostics;
+}
+
+// The same on a copy renumbered into `new_to_old` order (vertex_order.hpp), whose indices are
+// `indices` with block bounds `bounds`: positions gathered in, normals scattered back, one cache
+// miss per vertex each instead of several per corner. Every vertex sums the same terms in the
+// same face order, so the result is bitwise the same.
+Diagnostics compute_renumbered(const MeshView& mesh, std::span<const std::uint32_t> new_to_old,
+                               std::span<const std::uint32_t> indices, const detail::BlockBounds& bounds,
+                               float scale, std::span<Vec3> out, const NormalOptions& options) {
+  const std::size_t vertices = mesh.vertex_count();
+  const LargeBuffer<Vec3> positions = make_large_buffer<Vec3>(vertices);
+  const LargeBuffer<Vec3> normals = make_large_buffer<Vec3>(vertices);
+  const tbb::blocked_range<std::size_t> all(0, vertices, 1 << 14);
+  tbb::parallel_for(all, [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t n = range.begin(); n < range.end(); ++n) positions[n] = mesh.positions[new_to_old[n]];
+  });
+  const MeshView renumbered{{positions.get(), vertices}, indices, mesh.face_offsets};
+  const Diagnostics diagnostics =
+      compute_in_given_order(renumbered, bounds, scale, {normals.get(), vertices}, options);
+  tbb::parallel_for(all, [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t n = range.begin(); n < range.end(); ++n) out[new_to_old[n]] = normals[n];
+  });
+  return diagnostics;
+}
+
+Diagnostics compute(const MeshView& mesh, const detail::BlockBounds& bounds, float scale, std::span<Vec3> out,
+                    const NormalOptions& options) {
+  if (!detail::visits_vertices_poorly(mesh)) return compute_in_given_order(mesh, bounds, scale, out, options);
+  const std::size_t vertices = mesh.vertex_count(), corners = mesh.indices.size();
+  const LargeBuffer<std::uint32_t> new_to_old = make_large_buffer<std::uint32_t>(vertices);
+  const LargeBuffer<std::uint32_t> indices = make_large_buffer<std::uint32_t>(corners);
+  detail::first_use_order(mesh.indices, vertices, {new_to_old.get(), vertices}, {indices.get(), corners});
+  const std::span<const std::uint32_t> renumbered(indices.get(), corners);
+  return compute_renumbered(mesh, {new_to_old.get(), vertices}, renumbered,
+                            detail::check_indices({mesh.positions, renumbered, mesh.face_offsets}), scale, out,
+                            options);
 }
 
 }  // namespace
@@ -308,9 +342,18 @@ Diagnostics vertex_normals(const Topology& topology, std::span<const Vec3> posit
   check_output(out.size(), topology.vertex_count(), "vertices");
   const float scale = detail::check_positions(positions);
   const MeshView mesh = topology.view(positions);
-  const detail::BlockBounds bounds{{topology.block_min_vertex().begin(), topology.block_min_vertex().end()},
-                                   {topology.block_max_vertex().begin(), topology.block_max_vertex().end()}};
-  Diagnostics diagnostics = compute(mesh, bounds, scale, out, options);
+  Diagnostics diagnostics;
+  if (topology.first_use_order().empty()) {
+    const detail::BlockBounds bounds{{topology.block_min_vertex().begin(), topology.block_min_vertex().end()},
+                                     {topology.block_max_vertex().begin(), topology.block_max_vertex().end()}};
+    diagnostics = compute_in_given_order(mesh, bounds, scale, out, options);
+  } else {
+    const detail::BlockBounds bounds{
+        {topology.first_use_block_min_vertex().begin(), topology.first_use_block_min_vertex().end()},
+        {topology.first_use_block_max_vertex().begin(), topology.first_use_block_max_vertex().end()}};
+    diagnostics = compute_renumbered(mesh, topology.first_use_order(), topology.first_use_indices(), bounds, scale,
+                                     out, options);
+  }
   if (topology.welded()) {
     const auto canonical = topology.canonical();
     for (std::size_t v = 0; v < out.size(); ++v) out[v] = out[canonical[v]];

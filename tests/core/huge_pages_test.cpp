@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "normalkit/huge_pages.hpp"
+#include "normalkit/mesh.hpp"
 
 namespace nk {
 namespace {
@@ -47,6 +48,14 @@ TEST(HugePages, ImpossibleSizesFailCleanly) {
   EXPECT_EQ(allocate_large(std::size_t(-1)), nullptr);
   HugePageAllocator<double> allocator;
   EXPECT_THROW((void)allocator.allocate(std::size_t(-1) / 4), std::bad_array_new_length);
+}
+
+TEST(HugePages, LargeBufferHoldsItsElementsAndRejectsOverflowingSizes) {
+  const std::size_t n = large_allocation_bytes / sizeof(Vec3) + 7;
+  const LargeBuffer<Vec3> buffer = make_large_buffer<Vec3>(n);
+  for (std::size_t i = 0; i < n; ++i) buffer[i] = {float(i), 0, 0};
+  EXPECT_EQ(buffer[n - 1].x, float(n - 1));
+  EXPECT_THROW((void)make_large_buffer<Vec3>(std::size_t(-1) / 4), std::bad_array_new_length);
 }
 
 }  // namespace

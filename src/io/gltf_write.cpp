@@ -34,9 +34,19 @@ struct Output {
   std::vector<unsigned char> binary;  // becomes buffer 0
   std::string name;                   // the output path, for messages
 
+  // Reserves an upper bound of the binary buffer, so that it never grows by copying (a copy
+  // would double its peak); capacity never written is never resident either.
+  void reserve_for(const Mesh& mesh, std::size_t copied_bytes) {
+    std::size_t vertex_bytes = 12 + 12 + 8 + 3;  // POSITION, NORMAL, TEXCOORD_0, padding
+    for (const Property& property : mesh.vertex_properties) vertex_bytes += property.is_list ? 0 : 4;
+    const std::size_t fanned_corners = 3 * mesh.indices.size();  // polygons fan into at most 3 per corner
+    binary.reserve(copied_bytes + mesh.vertex_count() * vertex_bytes + 4 * fanned_corners + 4096);
+  }
+
   // Appends a bufferView at a byte offset that is a multiple of 4 plus `phase` (0..3), so a
   // copied view keeps the alignment its accessors' byteOffsets were chosen for (3.6.2.4).
-  int add_view(const unsigned char* data, std::size_t size, std::size_t stride, int target, std::size_t phase = 0) {
+  // Its `size` bytes are zero, for the caller to fill.
+  int add_view(std::size_t size, std::size_t stride, int target, std::size_t phase = 0) {
     while (binary.size() % 4 != phase) binary.push_back(0);
     tinygltf::BufferView view;
     view.buffer = 0;
@@ -44,13 +54,13 @@ struct Output {
     view.byteLength = size;
     view.byteStride = stride;
     view.target = target;
-    binary.insert(binary.end(), data, data + size);
+    binary.resize(binary.size() + size);
     model.bufferViews.push_back(std::move(view));
     return int(model.bufferViews.size() - 1);
   }
 };
 
-// What a rebuilt accessor stores. Values come as doubles (exact for every component type).
+// What a rebuilt accessor stores.
 struct AccessorSpec {
   int component_type = TINYGLTF_COMPONENT_TYPE_FLOAT;
   int type = TINYGLTF_TYPE_VEC3;
@@ -82,36 +92,41 @@ void store_component(unsigned char* to, double value, int component_type) {
   }
 }
 
-// One accessor in its own bufferView. Vertex attribute elements start on 4-byte boundaries
-// (3.6.2.4), so an element of 3 bytes (u8 VEC3) or 6 (u16 VEC3) gets a padded byteStride.
-int add_accessor(Output& out, const std::vector<double>& values, const AccessorSpec& spec, const std::string& what) {
+// One accessor of `count` elements in its own bufferView, written straight into the binary
+// buffer (no staging copy: on a 5 M-triangle mesh those were 250 MB of doubles). value(e, c)
+// gives component c of element e as a double, which holds every component type exactly.
+// Vertex attribute elements start on 4-byte boundaries (3.6.2.4), so an element of 3 bytes
+// (u8 VEC3) or 6 (u16 VEC3) gets a padded byteStride.
+template <typename Value>
+int add_accessor(Output& out, std::size_t count, const Value& value, const AccessorSpec& spec, const std::string& what) {
   const std::size_t components = gltf::component_count(spec.type), size = gltf::component_size(spec.component_type);
-  const std::size_t count = values.size() / components, element = components * size;
+  const std::size_t element = components * size;
   const std::size_t stride = spec.target == TINYGLTF_TARGET_ARRAY_BUFFER ? (element + 3) / 4 * 4 : element;
-  std::vector<unsigned char> bytes(count * stride, 0);
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (!fits_component(values[i], spec.component_type))
-      fail(out.name, fmt::format("write_gltf: {}: value {} of element {} does not fit {}", what, values[i], i / components,
-                                 gltf::component_type_name(spec.component_type)));
-    store_component(bytes.data() + (i / components) * stride + (i % components) * size, values[i], spec.component_type);
-  }
   tinygltf::Accessor accessor;
-  accessor.bufferView = out.add_view(bytes.data(), bytes.size(), stride == element ? 0 : stride, spec.target);
+  accessor.bufferView = out.add_view(count * stride, stride == element ? 0 : stride, spec.target);
+  unsigned char* bytes = out.binary.data() + out.model.bufferViews.back().byteOffset;
+  if (spec.min_max && count > 0) {
+    accessor.minValues.assign(components, std::numeric_limits<double>::infinity());
+    accessor.maxValues.assign(components, -std::numeric_limits<double>::infinity());
+  }
+  for (std::size_t e = 0; e < count; ++e)
+    for (std::size_t c = 0; c < components; ++c) {
+      double v = value(e, c);
+      if (!fits_component(v, spec.component_type))
+        fail(out.name, fmt::format("write_gltf: {}: value {} of element {} does not fit {}", what, v, e,
+                                   gltf::component_type_name(spec.component_type)));
+      store_component(bytes + e * stride + c * size, v, spec.component_type);
+      if (accessor.minValues.empty()) continue;
+      // Bounds of the stored values: floats as stored (float, then widened exactly to double).
+      if (spec.component_type == TINYGLTF_COMPONENT_TYPE_FLOAT) v = double(float(v));
+      accessor.minValues[c] = std::min(accessor.minValues[c], v);
+      accessor.maxValues[c] = std::max(accessor.maxValues[c], v);
+    }
   accessor.byteOffset = 0;
   accessor.componentType = spec.component_type;
   accessor.type = spec.type;
   accessor.normalized = spec.normalized;
   accessor.count = count;
-  if (spec.min_max && count > 0) {
-    // Bounds of the stored values: floats as stored (float, then widened exactly to double).
-    accessor.minValues.assign(components, std::numeric_limits<double>::infinity());
-    accessor.maxValues.assign(components, -std::numeric_limits<double>::infinity());
-    for (std::size_t i = 0; i < values.size(); ++i) {
-      const double v = spec.component_type == TINYGLTF_COMPONENT_TYPE_FLOAT ? double(float(values[i])) : values[i];
-      accessor.minValues[i % components] = std::min(accessor.minValues[i % components], v);
-      accessor.maxValues[i % components] = std::max(accessor.maxValues[i % components], v);
-    }
-  }
   out.model.accessors.push_back(std::move(accessor));
   return int(out.model.accessors.size() - 1);
 }
@@ -128,7 +143,28 @@ int index_type_for(std::uint32_t largest, int preferred) {
 int add_indices(Output& out, const std::vector<std::uint32_t>& corners, int preferred, const std::string& what) {
   const std::uint32_t largest = corners.empty() ? 0 : *std::max_element(corners.begin(), corners.end());
   const AccessorSpec spec{index_type_for(largest, preferred), TINYGLTF_TYPE_SCALAR, false, false, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER};
-  return add_accessor(out, std::vector<double>(corners.begin(), corners.end()), spec, what);
+  return add_accessor(out, corners.size(), [&](std::size_t e, std::size_t) { return double(corners[e]); }, spec, what);
+}
+
+// POSITION, NORMAL (VEC3) and TEXCOORD_0 (VEC2) of the given vertices, as FLOAT.
+int add_vec3_accessor(Output& out, const std::vector<Vec3>& data, const std::vector<std::uint32_t>& vertices, bool min_max,
+                      const std::string& what) {
+  return add_accessor(
+      out, vertices.size(),
+      [&](std::size_t e, std::size_t c) {
+        const Vec3& p = data[vertices[e]];
+        return double(c == 0 ? p.x : c == 1 ? p.y : p.z);
+      },
+      {.min_max = min_max}, what);
+}
+int add_texcoord_accessor(Output& out, const Mesh& mesh, const std::vector<std::uint32_t>& vertices, const std::string& what) {
+  return add_accessor(
+      out, vertices.size(),
+      [&](std::size_t e, std::size_t c) {
+        const Vec2& t = mesh.texcoords[vertices[e]];
+        return double(c == 0 ? t.x : t.y);
+      },
+      {.type = TINYGLTF_TYPE_VEC2}, what);
 }
 
 // --- checks on the mesh ---------------------------------------------------------------------
@@ -160,39 +196,20 @@ void append_fan(const Mesh& mesh, std::size_t face, std::vector<std::uint32_t>& 
     corners.insert(corners.end(), {mesh.indices[begin], mesh.indices[c], mesh.indices[c + 1]});
 }
 
-std::vector<double> position_values(const Mesh& mesh, const std::vector<std::uint32_t>& vertices) {
-  std::vector<double> values;
-  values.reserve(3 * vertices.size());
-  for (const std::uint32_t v : vertices) values.insert(values.end(), {mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z});
-  return values;
-}
-std::vector<double> normal_values(const Mesh& mesh, const std::vector<std::uint32_t>& vertices) {
-  std::vector<double> values;
-  values.reserve(3 * vertices.size());
-  for (const std::uint32_t v : vertices) values.insert(values.end(), {mesh.normals[v].x, mesh.normals[v].y, mesh.normals[v].z});
-  return values;
-}
-std::vector<double> texcoord_values(const Mesh& mesh, const std::vector<std::uint32_t>& vertices) {
-  std::vector<double> values;
-  values.reserve(2 * vertices.size());
-  for (const std::uint32_t v : vertices) values.insert(values.end(), {mesh.texcoords[v].x, mesh.texcoords[v].y});
-  return values;
-}
-
 // --- minimal document for meshes not read from glTF -------------------------------------------
 
 Output minimal_document(const Mesh& mesh, const std::string& name) {
   Output out;
   out.name = name;
+  out.reserve_for(mesh, 0);
   out.model.asset.version = "2.0";
   out.model.asset.generator = "normalkit";
   std::vector<std::uint32_t> vertices(mesh.vertex_count());
   for (std::size_t v = 0; v < vertices.size(); ++v) vertices[v] = std::uint32_t(v);
   tinygltf::Primitive primitive;
-  primitive.attributes["POSITION"] = add_accessor(out, position_values(mesh, vertices), {.min_max = true}, "POSITION");
-  if (mesh.has_per_vertex_normals()) primitive.attributes["NORMAL"] = add_accessor(out, normal_values(mesh, vertices), {}, "NORMAL");
-  if (!mesh.texcoords.empty())
-    primitive.attributes["TEXCOORD_0"] = add_accessor(out, texcoord_values(mesh, vertices), {.type = TINYGLTF_TYPE_VEC2}, "TEXCOORD_0");
+  primitive.attributes["POSITION"] = add_vec3_accessor(out, mesh.positions, vertices, true, "POSITION");
+  if (mesh.has_per_vertex_normals()) primitive.attributes["NORMAL"] = add_vec3_accessor(out, mesh.normals, vertices, false, "NORMAL");
+  if (!mesh.texcoords.empty()) primitive.attributes["TEXCOORD_0"] = add_texcoord_accessor(out, mesh, vertices, "TEXCOORD_0");
   std::vector<std::uint32_t> corners;
   for (std::size_t f = 0; f < mesh.face_count(); ++f) append_fan(mesh, f, corners);
   if (corners.empty()) {
@@ -273,7 +290,8 @@ int copy_view(Output& out, const tinygltf::Model& source, int view, std::vector<
   if (view_map.size() > std::size_t(view) && view_map[std::size_t(view)] >= 0) return view_map[std::size_t(view)];
   const gltf::ViewBytes bytes = gltf::view_bytes(source, view, out.name, "write_gltf: " + what);
   const tinygltf::BufferView& old = source.bufferViews[std::size_t(view)];
-  const int copy = out.add_view(bytes.data, bytes.size, old.byteStride, old.target, accessor_view ? old.byteOffset % 4 : 0);
+  const int copy = out.add_view(bytes.size, old.byteStride, old.target, accessor_view ? old.byteOffset % 4 : 0);
+  if (bytes.size > 0) std::memcpy(out.binary.data() + out.model.bufferViews.back().byteOffset, bytes.data, bytes.size);
   out.model.bufferViews.back().name = old.name;
   out.model.bufferViews.back().extras = old.extras;
   view_map[std::size_t(view)] = copy;
@@ -353,21 +371,17 @@ struct PrimitiveBuild {
   std::vector<std::uint32_t> vertices;  // mesh vertices of this primitive, ascending
 };
 
-// Values of the properties "KEY.x" ... for the vertices, or nothing when one is missing (the
-// attribute was removed from the mesh, so it is left out, as PLY does with removed properties).
-std::optional<std::vector<double>> property_values(const PrimitiveBuild& build, const std::string& key, int type) {
-  const std::size_t components = gltf::component_count(type);
+// The properties "KEY.x" ... holding the components of attribute KEY, or nothing when one is
+// missing (the attribute was removed from the mesh, so it is left out, as PLY does with removed
+// properties).
+std::optional<std::vector<const Property*>> property_columns(const PrimitiveBuild& build, const std::string& key, int type) {
   std::vector<const Property*> columns;
-  for (std::size_t c = 0; c < components; ++c) {
+  for (std::size_t c = 0; c < gltf::component_count(type); ++c) {
     const auto found = build.properties.find(key + gltf::component_suffix(type, c));
     if (found == build.properties.end()) return std::nullopt;
     columns.push_back(found->second);
   }
-  std::vector<double> values;
-  values.reserve(components * build.vertices.size());
-  for (const std::uint32_t v : build.vertices)
-    for (const Property* column : columns) values.push_back(column->values[v]);
-  return values;
+  return columns;
 }
 
 // One attribute of a rebuilt primitive: POSITION, NORMAL and TEXCOORD_0 from the Mesh's own
@@ -376,16 +390,17 @@ std::optional<std::vector<double>> property_values(const PrimitiveBuild& build, 
 std::optional<int> rebuild_attribute(Output& out, const PrimitiveBuild& build, const tinygltf::Accessor& original,
                                      const std::string& key, const std::string& property_key, bool target, const std::string& what) {
   const Mesh& mesh = build.mesh;
-  if (!target && key == "POSITION") return add_accessor(out, position_values(mesh, build.vertices), {.min_max = true}, what);
-  if (!target && key == "NORMAL" && mesh.has_per_vertex_normals()) return add_accessor(out, normal_values(mesh, build.vertices), {}, what);
-  if (!target && key == "TEXCOORD_0" && !mesh.texcoords.empty())
-    return add_accessor(out, texcoord_values(mesh, build.vertices), {.type = TINYGLTF_TYPE_VEC2}, what);
-  const std::optional<std::vector<double>> values = property_values(build, property_key, original.type);
-  if (!values) return std::nullopt;
+  if (!target && key == "POSITION") return add_vec3_accessor(out, mesh.positions, build.vertices, true, what);
+  if (!target && key == "NORMAL" && mesh.has_per_vertex_normals()) return add_vec3_accessor(out, mesh.normals, build.vertices, false, what);
+  if (!target && key == "TEXCOORD_0" && !mesh.texcoords.empty()) return add_texcoord_accessor(out, mesh, build.vertices, what);
+  const std::optional<std::vector<const Property*>> columns = property_columns(build, property_key, original.type);
+  if (!columns) return std::nullopt;
   // Morph target POSITION accessors need min and max (3.7.2.2); others keep theirs if they had them.
   const bool min_max = (target && key == "POSITION") || !original.minValues.empty();
   const AccessorSpec spec{original.componentType, original.type, original.normalized, min_max, TINYGLTF_TARGET_ARRAY_BUFFER};
-  return add_accessor(out, *values, spec, what + " (vertex property " + property_key + gltf::component_suffix(original.type, 0) + "...)");
+  return add_accessor(
+      out, build.vertices.size(), [&](std::size_t e, std::size_t c) { return (*columns)[c]->values[build.vertices[e]]; }, spec,
+      what + " (vertex property " + property_key + gltf::component_suffix(original.type, 0) + "...)");
 }
 
 void rebuild_primitive(Output& out, const tinygltf::Model& source, const GltfSource::Primitive& ref, PrimitiveBuild& build,
@@ -399,10 +414,9 @@ void rebuild_primitive(Output& out, const tinygltf::Model& source, const GltfSou
     if (id) primitive.attributes[key] = *id;
   }
   if (!primitive.attributes.count("NORMAL") && build.mesh.has_per_vertex_normals())
-    primitive.attributes["NORMAL"] = add_accessor(out, normal_values(build.mesh, build.vertices), {}, where + " NORMAL");
+    primitive.attributes["NORMAL"] = add_vec3_accessor(out, build.mesh.normals, build.vertices, false, where + " NORMAL");
   if (!primitive.attributes.count("TEXCOORD_0") && !build.mesh.texcoords.empty())
-    primitive.attributes["TEXCOORD_0"] =
-        add_accessor(out, texcoord_values(build.mesh, build.vertices), {.type = TINYGLTF_TYPE_VEC2}, where + " TEXCOORD_0");
+    primitive.attributes["TEXCOORD_0"] = add_texcoord_accessor(out, build.mesh, build.vertices, where + " TEXCOORD_0");
   for (std::size_t t = 0; t < original.targets.size(); ++t) {
     primitive.targets[t].clear();
     for (const auto& [key, index] : original.targets[t]) {
@@ -474,6 +488,9 @@ Output rebuilt_document(const Mesh& mesh, const GltfSource& source, const std::s
   model.asset = in.asset;
   model.extras = in.extras;
   model.extensions = in.extensions;
+  std::size_t kept_bytes = 0;  // at most what the source's buffers hold
+  for (const tinygltf::Buffer& buffer : in.buffers) kept_bytes += buffer.data.size();
+  out.reserve_for(mesh, kept_bytes);
   keep_unrebuilt_data(out, in);
   rebuild_triangle_primitives(out, mesh, source);
   return out;

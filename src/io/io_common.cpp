@@ -4,7 +4,11 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <random>
+
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -63,9 +67,44 @@ void fail_at_byte(const std::string& name, std::size_t byte, const std::string& 
 void fail(const std::string& name, const std::string& what) { throw Error(fmt::format("{}: {}", name, what)); }
 
 void Writer::flush() {
-  if (buffer_.empty()) return;
+  if (buffer_.empty() || !file_) return;
   if (std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) failed_ = true;
   buffer_.clear();
+}
+
+void write_items(Writer& out, std::size_t count, const std::function<void(Writer&, std::size_t)>& item) {
+  // Items per chunk: a vertex or face line is 20-60 bytes, so a chunk is ~0.5-1 MB of text.
+  constexpr std::size_t chunk_items = std::size_t(1) << 14;
+  if (count < 4 * chunk_items) {
+    for (std::size_t i = 0; i < count; ++i) item(out, i);
+    return;
+  }
+  struct Chunk {
+    std::size_t first = 0, end = 0;
+    std::shared_ptr<Writer> text;
+  };
+  std::size_t next = 0;
+  const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  tbb::parallel_pipeline(
+      2 * threads,
+      tbb::make_filter<void, Chunk>(tbb::filter_mode::serial_in_order,
+                                    [&](tbb::flow_control& control) {
+                                      if (next == count) {
+                                        control.stop();
+                                        return Chunk{};
+                                      }
+                                      const Chunk chunk{next, std::min(count, next + chunk_items), nullptr};
+                                      next = chunk.end;
+                                      return chunk;
+                                    }) &
+          tbb::make_filter<Chunk, Chunk>(tbb::filter_mode::parallel,
+                                         [&](Chunk chunk) {
+                                           chunk.text = std::make_shared<Writer>();
+                                           for (std::size_t i = chunk.first; i < chunk.end; ++i) item(*chunk.text, i);
+                                           return chunk;
+                                         }) &
+          tbb::make_filter<Chunk, void>(tbb::filter_mode::serial_in_order,
+                                        [&](const Chunk& chunk) { out.write(chunk.text->text()); }));
 }
 
 void write_atomically(const std::filesystem::path& path, const std::function<void(Writer&)>& emit) {

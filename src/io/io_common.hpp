@@ -4,9 +4,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 
 #include "normalkit/error.hpp"
@@ -40,10 +42,12 @@ class FileBytes {
 [[noreturn]] void fail_at_byte(const std::string& name, std::size_t byte, const std::string& what);
 [[noreturn]] void fail(const std::string& name, const std::string& what);
 
-// Buffered output to a FILE*, for writers that emit millions of numbers.
+// Buffered output to a FILE*, for writers that emit millions of numbers; or, constructed
+// without a file, text collected in memory (what write_items formats each chunk into).
 class Writer {
  public:
   explicit Writer(std::FILE* file) : file_(file) { buffer_.reserve(capacity); }
+  Writer() = default;
   ~Writer() { flush(); }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
@@ -58,22 +62,42 @@ class Writer {
     fmt::format_to(std::back_inserter(buffer_), format, std::forward<Args>(args)...);
     if (buffer_.size() >= capacity) flush();
   }
-  // Shortest decimal that reads back as the same float (fmt's default for float).
-  void number(float value) { fmt::format_to(std::back_inserter(buffer_), "{}", value); }
+  // Shortest decimal that reads back as the same float (fmt's default for float), formatted
+  // by a compiled format into a local array: through a back_inserter and the runtime format
+  // string it cost twice as much.
+  void number(float value) {
+    char text[32];  // the longest float, "-1.17549435e-38", has 15 characters
+    const char* end = fmt::format_to(text, FMT_COMPILE("{}"), value);
+    buffer_.append(text, std::size_t(end - text));
+  }
+  // To the file: written out once the buffer holds `capacity` bytes. In memory: nothing.
   void flush();
   bool failed() const { return failed_; }
+  // In memory: the text so far.
+  std::string_view text() const { return buffer_; }
 
  private:
   static constexpr std::size_t capacity = 1 << 20;
-  std::FILE* file_;
+  std::FILE* file_ = nullptr;
   std::string buffer_;
   bool failed_ = false;
 };
+
+// Writes item(w, i) for i in [0, count) to `out`, in order. Large counts are formatted in
+// parallel, chunk by chunk, into in-memory Writers and written in order as they are done
+// (tbb::parallel_pipeline, at most two chunks per thread in flight: a few MB, whatever the
+// mesh), so the text is byte for byte what one thread would write. `item` must only format.
+void write_items(Writer& out, std::size_t count, const std::function<void(Writer&, std::size_t)>& item);
 
 // Writes through `emit` into a temporary file beside `path`, then renames it over `path`.
 // On any failure (exception from emit, short write) the temporary is removed and nk::Error
 // thrown; an existing file at `path` is left untouched.
 void write_atomically(const std::filesystem::path& path, const std::function<void(Writer&)>& emit);
+
+// The parallel OBJ read (obj.cpp) in `chunks` pieces: the mesh the sequential reader would
+// give, or nothing when the file is not for this path or has an error (read_obj then reads it
+// sequentially, which names the line). read_obj uses it for large files; tests call it.
+std::optional<Mesh> read_obj_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks);
 
 // Per-format entry points used by read_mesh / write_mesh.
 void write_obj(Writer& out, const Mesh& mesh, const std::filesystem::path& path);

@@ -23,13 +23,19 @@
 //   # before the first statement    comments
 //   l, p, vp, curves, anything else obj_extra_statements, verbatim
 #include <algorithm>
+#include <atomic>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <unordered_map>
+#include <vector>
 
 #include <fast_float/fast_float.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "io_common.hpp"
 
@@ -195,9 +201,91 @@ constexpr VertexDataKind position_kind{"vertex", "vertices"};
 constexpr VertexDataKind texcoord_kind{"texture coordinate", "texture coordinates"};
 constexpr VertexDataKind normal_kind{"normal", "normals"};
 
-class ObjReader {
+// What both readers share: parsing numbers, corners and references, and failing at a line.
+class ObjSyntax {
+ protected:
+  explicit ObjSyntax(const std::string& name) : name_(name) {}
+
+  [[noreturn]] void fail(const std::string& what) const { io::fail_at_line(name_, line_, what); }
+
+  // Reads up to `capacity` numbers; returns how many the statement had (possibly more). The
+  // hot loop of the reader: numbers are parsed in place, without building a token list.
+  template <std::size_t capacity>
+  std::size_t read_numbers(std::string_view rest, float (&values)[capacity]) const {
+    const char* at = rest.data();
+    const char* const end = at + rest.size();
+    std::size_t count = 0;
+    for (;; ++count) {
+      while (at != end && is_blank(*at)) ++at;
+      if (at == end || *at == '#') return count;
+      const char* const token = at;
+      while (at != end && !is_blank(*at)) ++at;
+      if (count >= capacity) continue;  // counted for the message, not parsed
+      const std::string_view text(token, std::size_t(at - token));
+      if (!parse_float(text, values[count])) fail(fmt::format("{} is not a number", quoted(text)));
+      if (!std::isfinite(values[count])) fail(fmt::format("{} is not a finite number", quoted(text)));
+    }
+  }
+
+  // A reference as written (1-based, or negative = relative) to a 0-based index, checked
+  // against the `defined` elements before this line. Forward references are not allowed: every
+  // exporter writes vertex data before the faces using it, and it keeps each error on its line.
+  // `element` and `number` name the face (or l / p element) in the message, numbered from 0;
+  // the message quotes the reference as the file wrote it.
+  std::uint32_t resolve(const Reference& reference, std::size_t defined, const VertexDataKind& kind,
+                        const char* element, std::size_t number, std::size_t corner) const {
+    const std::int64_t count = std::int64_t(defined);
+    const std::int64_t written = reference.value;
+    if (written > 0 && written <= count) [[likely]]
+      return std::uint32_t(written - 1);
+    if (written < 0 && -written <= count) return std::uint32_t(count + written);
+    fail_reference(reference, defined, kind, element, number, corner);
+  }
+
+  [[noreturn]] [[gnu::cold]] [[gnu::noinline]] void fail_reference(const Reference& reference, std::size_t defined,
+                                                                   const VertexDataKind& kind, const char* element,
+                                                                   std::size_t number, std::size_t corner) const {
+    if (reference.value == 0)
+      fail(fmt::format("{} {}, corner {}: {} index 0 is invalid: OBJ indices start at 1 (negative ones count back)",
+                       element, number, corner, kind.what));
+    fail(fmt::format("{} {}, corner {}: {} index {} is out of range: {} {} defined before this line", element, number,
+                     corner, kind.what, reference.text, defined,
+                     defined == 1 ? std::string(kind.what) + " is" : std::string(kind.plural) + " are"));
+  }
+
+  // Parses "v", "v/t", "v//n" or "v/t/n" at the start of `token`.
+  unsigned parse_corner(std::string_view token, Reference (&written)[3]) const {
+    const char* at = token.data();
+    const char* end = at + token.size();
+    unsigned form = position_only;
+    bool ok = parse_integer(at, end, written[0]);
+    if (ok && at != end && *at == '/') {
+      ++at;
+      if (at != end && *at == '/') {
+        ++at;
+        form = with_normal;
+        ok = parse_integer(at, end, written[2]);
+      } else {
+        form = with_texcoord;
+        ok = parse_integer(at, end, written[1]);
+        if (ok && at != end && *at == '/') {
+          ++at;
+          form |= with_normal;
+          ok = parse_integer(at, end, written[2]);
+        }
+      }
+    }
+    if (!ok || at != end) fail(fmt::format("{} is not a face corner (expected v, v/t, v//n or v/t/n)", quoted(token)));
+    return form;
+  }
+
+  const std::string& name_;
+  std::size_t line_ = 0;
+};
+
+class ObjReader : ObjSyntax {
  public:
-  ObjReader(std::string_view bytes, const std::string& name) : bytes_(bytes), name_(name), statements_(bytes) {}
+  ObjReader(std::string_view bytes, const std::string& name) : ObjSyntax(name), bytes_(bytes), statements_(bytes) {}
 
   Mesh read() {
     reserve_for_file();
@@ -210,9 +298,23 @@ class ObjReader {
     return std::move(mesh_);
   }
 
- private:
-  [[noreturn]] void fail(const std::string& what) const { io::fail_at_line(name_, line_, what); }
+  // The end of a parallel read (read_obj_in_chunks): `arrays` holds the vertex data, faces
+  // and corner streams the chunks parsed; `statements` are the others (g, o, usemtl, s,
+  // mtllib, leading comments) in file order, each with the number of faces before it. They
+  // are replayed here, in order, by the same code as in read().
+  Mesh assemble(Mesh arrays, const std::vector<std::pair<std::size_t, std::string_view>>& statements) {
+    const std::size_t faces = arrays.face_count();
+    mesh_ = std::move(arrays);
+    for (const auto& [faces_before, text] : statements) {
+      while (face_count_ < faces_before) add_face_attributes();
+      read_statement(text);
+    }
+    while (face_count_ < faces) add_face_attributes();
+    finish();
+    return std::move(mesh_);
+  }
 
+ private:
   void read_statement(std::string_view text) {
     std::string_view rest = text;
     std::size_t begin = 0;
@@ -247,25 +349,6 @@ class ObjReader {
   void keep_comment(std::string_view text) {
     if (!text.empty() && text.front() == ' ') text.remove_prefix(1);
     mesh_.comments.emplace_back(text);
-  }
-
-  // Reads up to `capacity` numbers; returns how many the statement had (possibly more). The
-  // hot loop of the reader: numbers are parsed in place, without building a token list.
-  template <std::size_t capacity>
-  std::size_t read_numbers(std::string_view rest, float (&values)[capacity]) const {
-    const char* at = rest.data();
-    const char* const end = at + rest.size();
-    std::size_t count = 0;
-    for (;; ++count) {
-      while (at != end && is_blank(*at)) ++at;
-      if (at == end || *at == '#') return count;
-      const char* const token = at;
-      while (at != end && !is_blank(*at)) ++at;
-      if (count >= capacity) continue;  // counted for the message, not parsed
-      const std::string_view text(token, std::size_t(at - token));
-      if (!parse_float(text, values[count])) fail(fmt::format("{} is not a number", quoted(text)));
-      if (!std::isfinite(values[count])) fail(fmt::format("{} is not a finite number", quoted(text)));
-    }
   }
 
   // Reserves the arrays from a quick count of the lines starting "v ", "vt", "vn" and "f ", so
@@ -344,58 +427,6 @@ class ObjReader {
     mesh_.normals.push_back({values[0], values[1], values[2]});
   }
 
-  // A reference as written (1-based, or negative = relative) to a 0-based index, checked
-  // against the `defined` elements before this line. Forward references are not allowed: every
-  // exporter writes vertex data before the faces using it, and it keeps each error on its line.
-  // `element` and `number` name the face (or l / p element) in the message, numbered from 0;
-  // the message quotes the reference as the file wrote it.
-  std::uint32_t resolve(const Reference& reference, std::size_t defined, const VertexDataKind& kind,
-                        const char* element, std::size_t number, std::size_t corner) const {
-    const std::int64_t count = std::int64_t(defined);
-    const std::int64_t written = reference.value;
-    if (written > 0 && written <= count) [[likely]]
-      return std::uint32_t(written - 1);
-    if (written < 0 && -written <= count) return std::uint32_t(count + written);
-    fail_reference(reference, defined, kind, element, number, corner);
-  }
-
-  [[noreturn]] [[gnu::cold]] [[gnu::noinline]] void fail_reference(const Reference& reference, std::size_t defined,
-                                                                   const VertexDataKind& kind, const char* element,
-                                                                   std::size_t number, std::size_t corner) const {
-    if (reference.value == 0)
-      fail(fmt::format("{} {}, corner {}: {} index 0 is invalid: OBJ indices start at 1 (negative ones count back)",
-                       element, number, corner, kind.what));
-    fail(fmt::format("{} {}, corner {}: {} index {} is out of range: {} {} defined before this line", element, number,
-                     corner, kind.what, reference.text, defined,
-                     defined == 1 ? std::string(kind.what) + " is" : std::string(kind.plural) + " are"));
-  }
-
-  // Parses "v", "v/t", "v//n" or "v/t/n" at the start of `token`.
-  unsigned parse_corner(std::string_view token, Reference (&written)[3]) const {
-    const char* at = token.data();
-    const char* end = at + token.size();
-    unsigned form = position_only;
-    bool ok = parse_integer(at, end, written[0]);
-    if (ok && at != end && *at == '/') {
-      ++at;
-      if (at != end && *at == '/') {
-        ++at;
-        form = with_normal;
-        ok = parse_integer(at, end, written[2]);
-      } else {
-        form = with_texcoord;
-        ok = parse_integer(at, end, written[1]);
-        if (ok && at != end && *at == '/') {
-          ++at;
-          form |= with_normal;
-          ok = parse_integer(at, end, written[2]);
-        }
-      }
-    }
-    if (!ok || at != end) fail(fmt::format("{} is not a face corner (expected v, v/t, v//n or v/t/n)", quoted(token)));
-    return form;
-  }
-
   void read_face(std::string_view rest) {
     corners_.clear();
     unsigned face_form = position_only;
@@ -438,6 +469,11 @@ class ObjReader {
     }
     if (!mesh_.face_offsets.empty()) mesh_.face_offsets.push_back(std::uint32_t(mesh_.indices.size()));
 
+    add_face_attributes();
+  }
+
+  // The group, material and smoothing group of the next face: the ones in force.
+  void add_face_attributes() {
     add_face_value(mesh_.face_groups, current_group());
     add_face_value(mesh_.face_materials, current_material());
     if (has_smoothing_groups_) mesh_.face_smoothing_groups.push_back(smoothing_group_);
@@ -598,10 +634,8 @@ class ObjReader {
   static constexpr std::int32_t unresolved = -2;
 
   std::string_view bytes_;
-  const std::string& name_;
   StatementReader statements_;
   Mesh mesh_;
-  std::size_t line_ = 0;
   bool seen_statement_ = false;
 
   std::size_t face_count_ = 0;
@@ -622,6 +656,249 @@ class ObjReader {
   bool has_smoothing_groups_ = false;
   std::uint32_t smoothing_group_ = 0;
 };
+
+// ---------------------------------------------------------------------------------------------
+// Parallel reading of large files.
+//
+// The file is cut at line ends into chunks. A first parallel pass counts each chunk's v, vt,
+// vn and f statements and face corners; their prefix sums say where each chunk's data goes, and
+// how many of each kind are defined before it (what its face references resolve against). A
+// second parallel pass parses every chunk straight into the mesh's arrays; statements that set
+// state (g, o, usemtl, s, mtllib, leading comments) are collected with the number of faces
+// before them and replayed in order by ObjReader::assemble. This path takes the files
+// exporters write: no line continuations, one corner form for every face, no vertex colours,
+// no l, p or other statements. On anything else, and on any error, the file is read again by
+// the sequential reader, which gives the same mesh or the error message with its line.
+
+// A statement's keyword, classified; `rest` is what follows it.
+enum class ObjStatement { blank, comment, position, texcoord, normal, face, state, other };
+
+ObjStatement classify(std::string_view line, std::string_view& rest) {
+  std::size_t begin = 0;
+  while (begin < line.size() && is_blank(line[begin])) ++begin;
+  if (begin == line.size()) return ObjStatement::blank;
+  if (line[begin] == '#') return ObjStatement::comment;
+  std::size_t end = begin;
+  while (end < line.size() && !is_blank(line[end])) ++end;
+  const std::string_view keyword = line.substr(begin, end - begin);
+  rest = line.substr(end);
+  // By length first: this runs once per line, and a string compare per keyword showed up.
+  if (keyword.size() == 1) {
+    switch (keyword[0]) {
+      case 'v': return ObjStatement::position;
+      case 'f': return ObjStatement::face;
+      case 'g': case 'o': case 's': return ObjStatement::state;
+      default: return ObjStatement::other;
+    }
+  }
+  if (keyword.size() == 2 && keyword[0] == 'v') {
+    if (keyword[1] == 't') return ObjStatement::texcoord;
+    if (keyword[1] == 'n') return ObjStatement::normal;
+  }
+  if (keyword == "usemtl" || keyword == "mtllib") return ObjStatement::state;
+  return ObjStatement::other;
+}
+
+// Calls visit(line) for each line of `chunk` (without its '\n' and a CR before it).
+template <typename Visit>
+void for_each_line(std::string_view chunk, const Visit& visit) {
+  while (!chunk.empty()) {
+    const void* newline = std::memchr(chunk.data(), '\n', chunk.size());
+    const std::size_t length = newline ? std::size_t(static_cast<const char*>(newline) - chunk.data()) : chunk.size();
+    std::string_view line = chunk.substr(0, length);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    visit(line);
+    chunk.remove_prefix(std::min(chunk.size(), length + 1));
+  }
+}
+
+struct ObjChunk {
+  std::string_view bytes;
+  // Counted by the first pass; `before` is the sum over earlier chunks.
+  struct Counts {
+    std::size_t positions = 0, texcoords = 0, normals = 0, faces = 0, corners = 0;
+  } counts, before;
+  unsigned forms = 0;      // bit 1 << form for the first corner of each face
+  bool supported = true;   // only statements the parallel path handles
+  bool any_statement = false;
+  std::vector<std::pair<std::size_t, std::string_view>> statements;  // for ObjReader::assemble
+};
+
+void count_chunk(ObjChunk& chunk) {
+  for_each_line(chunk.bytes, [&](std::string_view line) {
+    // A backslash continues any line, comments included (StatementReader).
+    std::string_view trailing = line;
+    while (!trailing.empty() && is_blank(trailing.back())) trailing.remove_suffix(1);
+    if (!trailing.empty() && trailing.back() == '\\') chunk.supported = false;
+    std::string_view rest;
+    const ObjStatement kind = classify(line, rest);
+    if (kind == ObjStatement::blank || kind == ObjStatement::comment) return;
+    chunk.any_statement = true;
+    if (kind == ObjStatement::other) chunk.supported = false;
+    chunk.counts.positions += kind == ObjStatement::position;
+    chunk.counts.texcoords += kind == ObjStatement::texcoord;
+    chunk.counts.normals += kind == ObjStatement::normal;
+    if (kind != ObjStatement::face) return;
+    ++chunk.counts.faces;
+    const std::string_view first = next_token(rest);
+    if (first.empty()) return;  // an error the second pass reports
+    const std::size_t slash = first.find('/');
+    unsigned form = position_only;
+    if (slash != std::string_view::npos) {
+      if (first.substr(slash + 1, 1) == "/") form = with_normal;
+      else form = first.find('/', slash + 1) == std::string_view::npos ? with_texcoord : with_texcoord | with_normal;
+    }
+    chunk.forms |= 1u << form;
+    // Corners: the first, then every start of a blank-separated token before a comment.
+    std::size_t corners = 1;
+    bool blank = false;
+    for (const char c : rest) {
+      if (c == '#') break;
+      const bool is_blank_now = is_blank(c);
+      corners += blank && !is_blank_now;
+      blank = is_blank_now;
+    }
+    chunk.counts.corners += corners;
+  });
+}
+
+// The second pass over one chunk, into the mesh's arrays at the chunk's offsets. Throws
+// nk::Error (with a line number that means nothing: the caller reads again sequentially).
+class ObjChunkParser : ObjSyntax {
+ public:
+  ObjChunkParser(const std::string& name, Mesh& mesh, unsigned form) : ObjSyntax(name), mesh_(mesh), form_(form) {}
+
+  void parse(ObjChunk& chunk) {
+    ObjChunk::Counts at = chunk.before;
+    // Where the chunk's data ends: never written past, whatever the text says.
+    end_ = {chunk.before.positions + chunk.counts.positions, chunk.before.texcoords + chunk.counts.texcoords,
+            chunk.before.normals + chunk.counts.normals, chunk.before.faces + chunk.counts.faces,
+            chunk.before.corners + chunk.counts.corners};
+    const bool first_chunk = at.positions + at.texcoords + at.normals + at.faces == 0;
+    bool seen_statement = !first_chunk;
+    for_each_line(chunk.bytes, [&](std::string_view line) {
+      std::string_view rest;
+      switch (classify(line, rest)) {
+        case ObjStatement::blank: return;
+        case ObjStatement::comment:
+          if (!seen_statement) chunk.statements.emplace_back(at.faces, line);
+          return;
+        case ObjStatement::position: {
+          float values[4];
+          const std::size_t count = read_numbers(rest, values);
+          if (count != 3 && count != 4) fail("not for the parallel path");  // colours, or an error
+          if (at.positions == end_.positions) fail("the passes disagree");
+          mesh_.positions[at.positions++] = {values[0], values[1], values[2]};
+          break;
+        }
+        case ObjStatement::texcoord: {
+          float values[3] = {0, 0, 0};
+          const std::size_t count = read_numbers(rest, values);
+          if (count < 1 || count > 3) fail("vt needs u [v [w]]");
+          if (at.texcoords == end_.texcoords) fail("the passes disagree");
+          mesh_.texcoords[at.texcoords++] = {values[0], values[1]};
+          break;
+        }
+        case ObjStatement::normal: {
+          float values[3];
+          if (read_numbers(rest, values) != 3) fail("vn needs x y z");
+          if (at.normals == end_.normals) fail("the passes disagree");
+          mesh_.normals[at.normals++] = {values[0], values[1], values[2]};
+          break;
+        }
+        case ObjStatement::face: read_face(rest, at); break;
+        case ObjStatement::state: chunk.statements.emplace_back(at.faces, line); break;
+        case ObjStatement::other: fail("not for the parallel path");
+      }
+      seen_statement = true;
+    });
+    // Both passes classify and count alike; these checks are the guard that they did.
+    if (at.positions != end_.positions || at.texcoords != end_.texcoords || at.normals != end_.normals ||
+        at.faces != end_.faces || at.corners != end_.corners)
+      fail("the passes disagree");
+  }
+
+ private:
+  void read_face(std::string_view rest, ObjChunk::Counts& at) {
+    const std::size_t first = at.corners;
+    for (std::string_view token = next_token(rest); !token.empty(); token = next_token(rest)) {
+      Reference written[3];
+      if (parse_corner(token, written) != form_) fail("mixed corner forms");
+      if (at.corners == end_.corners || at.faces == end_.faces) fail("the passes disagree");
+      const std::size_t corner = at.corners - first;
+      mesh_.indices[at.corners] = resolve(written[0], at.positions, position_kind, "face", at.faces, corner);
+      if (form_ & with_texcoord)
+        mesh_.texcoord_indices[at.corners] = resolve(written[1], at.texcoords, texcoord_kind, "face", at.faces, corner);
+      if (form_ & with_normal)
+        mesh_.normal_indices[at.corners] = resolve(written[2], at.normals, normal_kind, "face", at.faces, corner);
+      ++at.corners;
+    }
+    if (at.corners - first < 3) fail("a face needs at least 3 corners");
+    if (!mesh_.face_offsets.empty()) mesh_.face_offsets[at.faces + 1] = std::uint32_t(at.corners);
+    ++at.faces;
+  }
+
+  Mesh& mesh_;
+  unsigned form_;
+  ObjChunk::Counts end_;
+};
+
+// Files below this size are read sequentially: cutting them up would not pay.
+constexpr std::size_t parallel_obj_bytes = std::size_t(16) << 20;
+
+std::optional<Mesh> read_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunk_count) {
+  if (bytes.substr(0, 3) == "\xEF\xBB\xBF") bytes.remove_prefix(3);  // UTF-8 byte order mark
+  std::vector<ObjChunk> chunks;
+  for (std::size_t begin = 0, k = 1; begin < bytes.size(); ++k) {
+    std::size_t end = k >= chunk_count ? bytes.size() : std::max(begin, bytes.size() * k / chunk_count);
+    const std::size_t newline = bytes.find('\n', end);
+    end = newline == std::string_view::npos ? bytes.size() : newline + 1;
+    chunks.push_back({});
+    chunks.back().bytes = bytes.substr(begin, end - begin);
+    begin = end;
+  }
+  tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) { count_chunk(chunks[k]); });
+  ObjChunk::Counts total;
+  unsigned forms = 0;
+  for (ObjChunk& chunk : chunks) {
+    if (!chunk.supported) return std::nullopt;
+    chunk.before = total;
+    total.positions += chunk.counts.positions, total.texcoords += chunk.counts.texcoords;
+    total.normals += chunk.counts.normals, total.faces += chunk.counts.faces, total.corners += chunk.counts.corners;
+    forms |= chunk.forms;
+  }
+  // One form for all faces (std::has_single_bit), data to index, a first chunk with statements
+  // (else leading comments could continue into the next), and counts that fit 32 bits.
+  if ((forms & (forms - 1)) != 0 || total.positions == 0 || chunks.empty() || !chunks.front().any_statement ||
+      std::max({total.positions, total.texcoords, total.normals, total.corners}) >= max_elements)
+    return std::nullopt;
+  const unsigned form = forms == 0 ? position_only : unsigned(std::countr_zero(forms));
+
+  Mesh mesh;
+  mesh.positions.resize(total.positions);
+  mesh.texcoords.resize(total.texcoords);
+  mesh.normals.resize(total.normals);
+  mesh.indices.resize(total.corners);
+  if (form & with_texcoord) mesh.texcoord_indices.resize(total.corners);
+  if (form & with_normal) mesh.normal_indices.resize(total.corners);
+  if (total.corners != 3 * total.faces) mesh.face_offsets.assign(total.faces + 1, 0);
+  std::atomic<bool> failed = false;
+  tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) {
+    try {
+      ObjChunkParser(name, mesh, form).parse(chunks[k]);
+    } catch (const Error&) {
+      failed = true;
+    }
+  });
+  if (failed) return std::nullopt;
+  std::vector<std::pair<std::size_t, std::string_view>> statements;
+  for (const ObjChunk& chunk : chunks) statements.insert(statements.end(), chunk.statements.begin(), chunk.statements.end());
+  try {
+    return ObjReader(bytes, name).assemble(std::move(mesh), statements);
+  } catch (const Error&) {
+    return std::nullopt;  // the sequential reader names the line
+  }
+}
 
 // ---------------------------------------------------------------------------------------------
 // The writer: header comments, mtllib, v (with colour), vt, vn, then the faces with g / usemtl / s
@@ -704,13 +981,13 @@ void check_writable(const Mesh& mesh, const std::filesystem::path& path) {
     fail_write(path, "face smoothing groups are not one per face");
 }
 
-void write_positions(io::Writer& out, const Mesh& mesh) {
+void write_positions(io::Writer& file, const Mesh& mesh) {
   const std::size_t count = mesh.positions.size();
   const Property* red = find_property(mesh.vertex_properties, "red", count);
   const Property* green = find_property(mesh.vertex_properties, "green", count);
   const Property* blue = find_property(mesh.vertex_properties, "blue", count);
   const bool colours = red && green && blue;
-  for (std::size_t vertex = 0; vertex < count; ++vertex) {
+  io::write_items(file, count, [&](io::Writer& out, std::size_t vertex) {
     const Vec3& p = mesh.positions[vertex];
     out.write("v ");
     out.number(p.x);
@@ -727,18 +1004,20 @@ void write_positions(io::Writer& out, const Mesh& mesh) {
       out.number(colour_component(*blue, vertex));
     }
     out.write("\n");
-  }
+  });
 }
 
-void write_texcoords_and_normals(io::Writer& out, const Mesh& mesh) {
-  for (const Vec2& t : mesh.texcoords) {
+void write_texcoords_and_normals(io::Writer& file, const Mesh& mesh) {
+  io::write_items(file, mesh.texcoords.size(), [&](io::Writer& out, std::size_t i) {
+    const Vec2& t = mesh.texcoords[i];
     out.write("vt ");
     out.number(t.x);
     out.write(" ");
     out.number(t.y);
     out.write("\n");
-  }
-  for (const Vec3& n : mesh.normals) {
+  });
+  io::write_items(file, mesh.normals.size(), [&](io::Writer& out, std::size_t i) {
+    const Vec3& n = mesh.normals[i];
     out.write("vn ");
     out.number(n.x);
     out.write(" ");
@@ -746,7 +1025,7 @@ void write_texcoords_and_normals(io::Writer& out, const Mesh& mesh) {
     out.write(" ");
     out.number(n.z);
     out.write("\n");
-  }
+  });
 }
 
 // g, usemtl and s before face `face` when they differ from the previous face (or, for s, at the
@@ -775,11 +1054,11 @@ void write_face_organisation(io::Writer& out, const Mesh& mesh, std::size_t face
   }
 }
 
-void write_faces(io::Writer& out, const Mesh& mesh) {
+void write_faces(io::Writer& file, const Mesh& mesh) {
   const AttributeReferences texcoords = references(mesh.texcoord_indices, mesh.texcoords.size(), mesh);
   const AttributeReferences normals = references(mesh.normal_indices, mesh.normals.size(), mesh);
   const MeshView view = mesh.view();
-  for (std::size_t face = 0; face < view.face_count(); ++face) {
+  io::write_items(file, view.face_count(), [&](io::Writer& out, std::size_t face) {
     write_face_organisation(out, mesh, face);
     out.write("f");
     for (std::size_t corner = view.face_begin(face); corner < view.face_end(face); ++corner) {
@@ -793,12 +1072,25 @@ void write_faces(io::Writer& out, const Mesh& mesh) {
       }
     }
     out.write("\n");
-  }
+  });
 }
 
 }  // namespace
 
-Mesh read_obj(std::string_view bytes, const std::string& name) { return ObjReader(bytes, name).read(); }
+Mesh read_obj(std::string_view bytes, const std::string& name) {
+  const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  if (bytes.size() >= parallel_obj_bytes && threads > 1)
+    if (std::optional<Mesh> mesh = io::read_obj_in_chunks(bytes, name, 8 * threads)) return std::move(*mesh);
+  return ObjReader(bytes, name).read();
+}
+
+namespace io {
+
+std::optional<Mesh> read_obj_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks) {
+  return read_in_chunks(bytes, name, std::max<std::size_t>(1, chunks));
+}
+
+}  // namespace io
 
 namespace io {
 

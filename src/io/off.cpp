@@ -431,7 +431,7 @@ Mesh read_off(std::string_view bytes, const std::string& name) { return OffReade
 
 namespace io {
 
-void write_off(Writer& out, const Mesh& mesh) {
+void write_off(Writer& file, const Mesh& mesh) {
   check_writable(mesh);
   const std::size_t vertex_count = mesh.vertex_count();
   const MeshView view = mesh.view();
@@ -440,15 +440,15 @@ void write_off(Writer& out, const Mesh& mesh) {
   const Colours vertex_colours = find_colours(mesh.vertex_properties, vertex_count);
   const Colours face_colours = find_colours(mesh.face_properties, view.face_count());
 
-  out.print("{}{}{}OFF\n", texcoords ? "ST" : "", vertex_colours.count ? "C" : "", normals ? "N" : "");
+  file.print("{}{}{}OFF\n", texcoords ? "ST" : "", vertex_colours.count ? "C" : "", normals ? "N" : "");
   for (const std::string& comment : mesh.comments) {
     std::string line = comment;
     std::replace(line.begin(), line.end(), '\n', ' ');
-    out.print("#{}{}\n", line.empty() ? "" : " ", line);
+    file.print("#{}{}\n", line.empty() ? "" : " ", line);
   }
-  out.print("{} {} 0\n", vertex_count, view.face_count());
+  file.print("{} {} 0\n", vertex_count, view.face_count());
 
-  for (std::size_t vertex = 0; vertex < vertex_count; ++vertex) {
+  io::write_items(file, vertex_count, [&](io::Writer& out, std::size_t vertex) {
     const Vec3& p = mesh.positions[vertex];
     out.number(p.x);
     write_space_number(out, p.y);
@@ -465,15 +465,15 @@ void write_off(Writer& out, const Mesh& mesh) {
       write_space_number(out, mesh.texcoords[vertex].y);
     }
     out.write("\n");
-  }
+  });
 
-  for (std::size_t face = 0; face < view.face_count(); ++face) {
+  io::write_items(file, view.face_count(), [&](io::Writer& out, std::size_t face) {
     out.print("{}", view.face_size(face));
     for (std::size_t corner = view.face_begin(face); corner < view.face_end(face); ++corner)
       out.print(" {}", mesh.indices[corner]);
     write_colours(out, face_colours, face);
     out.write("\n");
-  }
+  });
 }
 
 }  // namespace io

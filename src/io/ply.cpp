@@ -1533,8 +1533,8 @@ void write_ascii_value(io::Writer& out, double value, ScalarType type) {
     out.print("{}", static_cast<std::int64_t>(value));
 }
 
-void write_ascii_element(io::Writer& out, const Mesh& mesh, const OutputElement& element) {
-  for (std::size_t i = 0; i < element.count; ++i) {
+void write_ascii_element(io::Writer& file, const Mesh& mesh, const OutputElement& element) {
+  io::write_items(file, element.count, [&](io::Writer& out, std::size_t i) {
     bool first = true;
     auto separate = [&] {
       if (!first) out.write(" ");
@@ -1555,7 +1555,7 @@ void write_ascii_element(io::Writer& out, const Mesh& mesh, const OutputElement&
       }
     }
     out.write("\n");
-  }
+  });
 }
 
 void write_binary_element(io::Writer& out, const Mesh& mesh, const OutputElement& element, bool swap) {

@@ -1,0 +1,212 @@
+// Parallel text I/O (src/io): OBJ read in chunks gives the mesh, or the error, that the
+// sequential reader gives; io::write_items writes the text one thread would write.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "../../src/io/io_common.hpp"
+#include "normalkit/error.hpp"
+#include "normalkit/generate.hpp"
+#include "normalkit/io.hpp"
+#include "test_support.hpp"
+
+namespace nk {
+namespace {
+
+// Every field the OBJ reader fills.
+void expect_same_obj_mesh(const Mesh& a, const Mesh& b) {
+  EXPECT_EQ(a.positions, b.positions);
+  EXPECT_EQ(a.indices, b.indices);
+  EXPECT_EQ(a.face_offsets, b.face_offsets);
+  EXPECT_EQ(a.texcoords, b.texcoords);
+  EXPECT_EQ(a.texcoord_indices, b.texcoord_indices);
+  EXPECT_EQ(a.normals, b.normals);
+  EXPECT_EQ(a.normal_indices, b.normal_indices);
+  EXPECT_EQ(a.face_groups, b.face_groups);
+  EXPECT_EQ(a.group_names, b.group_names);
+  EXPECT_EQ(a.group_is_object, b.group_is_object);
+  EXPECT_EQ(a.face_materials, b.face_materials);
+  EXPECT_EQ(a.material_names, b.material_names);
+  EXPECT_EQ(a.material_libraries, b.material_libraries);
+  EXPECT_EQ(a.face_smoothing_groups, b.face_smoothing_groups);
+  EXPECT_EQ(a.comments, b.comments);
+  EXPECT_EQ(a.obj_extra_statements, b.obj_extra_statements);
+  ASSERT_EQ(a.vertex_properties.size(), b.vertex_properties.size());
+  for (std::size_t p = 0; p < a.vertex_properties.size(); ++p)
+    EXPECT_EQ(a.vertex_properties[p].values, b.vertex_properties[p].values);
+}
+
+// The test files are a few MB, below the size read_obj cuts up: it reads them sequentially.
+Mesh sequential(const std::string& text) { return read_obj(text, "t.obj"); }
+std::optional<Mesh> in_chunks(const std::string& text, std::size_t chunks = 13) {
+  return io::read_obj_in_chunks(text, "t.obj", chunks);
+}
+
+// An OBJ file of icosphere(5) (20,480 triangles) with whatever `style` asks for: corner form,
+// negative references, quads, state statements every 997 faces (so they fall inside chunks),
+// CRLF, a byte order mark, blank lines and trailing comments.
+struct Style {
+  bool texcoords = false, normals = false, negative = false, quads = false, state = false, crlf = false;
+};
+
+std::string obj_text(const Style& style) {
+  const Mesh sphere = icosphere(5);
+  const char* eol = style.crlf ? "\r\n" : "\n";
+  std::ostringstream out;
+  out << "\xEF\xBB\xBF# generated" << eol << "#  second comment" << eol << eol;
+  if (style.state) out << "mtllib a.mtl" << eol;
+  for (const Vec3& p : sphere.positions) {
+    out << "v " << p.x << ' ' << p.y << ' ' << p.z << eol;
+    if (style.texcoords) out << "vt " << p.x * 0.5f + 0.5f << ' ' << p.y * 0.5f + 0.5f << eol;
+    if (style.normals) out << "vn " << p.x << ' ' << p.y << ' ' << p.z << "  # unit" << eol;
+  }
+  const std::size_t vertices = sphere.positions.size();
+  auto corner = [&](std::uint32_t v) {
+    const std::string index =
+        style.negative ? std::to_string(std::int64_t(v) - std::int64_t(vertices)) : std::to_string(v + 1);
+    std::string text = index;
+    if (style.texcoords) text += "/" + index;
+    if (style.normals) text += (style.texcoords ? "/" : "//") + index;
+    return text;
+  };
+  const std::size_t faces = sphere.face_count();
+  for (std::size_t f = 0; f < faces; ++f) {
+    if (style.state && f % 997 == 0) {
+      out << (f % 3 == 0 ? "g part" : "o object") << f % 5 << eol;
+      out << "usemtl m" << f % 4 << eol;
+      out << (f % 2 ? "s off" : "s " + std::to_string(f % 7)) << eol;
+    }
+    if (f % 500 == 0) out << eol << "# a comment between faces" << eol;
+    const std::uint32_t* v = sphere.indices.data() + 3 * f;
+    out << "f " << corner(v[0]) << ' ' << corner(v[1]) << ' ' << corner(v[2]);
+    if (style.quads && f % 10 == 0) out << ' ' << corner(v[0] == 0 ? 1 : 0);  // a (non-planar) quad
+    out << eol;
+  }
+  return out.str();
+}
+
+TEST(ObjInChunks, EveryStyleGivesTheSequentialMesh) {
+  const Style styles[] = {
+      {},
+      {.texcoords = true},
+      {.normals = true},
+      {.texcoords = true, .normals = true},
+      {.negative = true},
+      {.texcoords = true, .normals = true, .negative = true, .quads = true, .state = true, .crlf = true},
+      {.quads = true},
+      {.state = true}};
+  for (const Style& style : styles) {
+    const std::string text = obj_text(style);
+    const Mesh expected = sequential(text);
+    ASSERT_EQ(expected.face_count(), 20480u);
+    for (std::size_t chunks : {2, 13, 64}) {
+      SCOPED_TRACE(testing::Message() << "texcoords " << style.texcoords << " normals " << style.normals << " negative "
+                                      << style.negative << " quads " << style.quads << " state " << style.state
+                                      << " chunks " << chunks);
+      const std::optional<Mesh> parallel = in_chunks(text, chunks);
+      ASSERT_TRUE(parallel.has_value());
+      expect_same_obj_mesh(*parallel, expected);
+    }
+  }
+  // The state statements did land: groups, objects, materials and smoothing groups per face.
+  const Mesh organised = sequential(obj_text({.state = true}));
+  EXPECT_EQ(organised.face_groups.size(), 20480u);
+  EXPECT_EQ(organised.material_names.size(), 4u);
+  EXPECT_EQ(organised.material_libraries, std::vector<std::string>{"a.mtl"});
+  EXPECT_EQ(organised.comments, (std::vector<std::string>{"generated", " second comment"}));
+}
+
+TEST(ObjInChunks, FilesThePathDoesNotTakeAreReadSequentially) {
+  const std::string base = obj_text({});
+  // Vertex colours, an l statement, a continued line, mixed corner forms: each is read the
+  // sequential way, so the result is that reader's.
+  const std::string variants[] = {
+      base + "v 1 2 3 0.5 0.25 1\n",
+      base + "l 1 2 3\n",
+      base + "f 1 2 \\\n 3\n",
+      base + "# a comment that continues \\\nv 1 2 3\n",
+      base + "v 0 0 1\nvn 0 0 1\nf 1//1 2//1 3//1\n",
+  };
+  for (const std::string& text : variants) {
+    EXPECT_FALSE(in_chunks(text).has_value());
+    EXPECT_NO_THROW(sequential(text));
+  }
+  EXPECT_EQ(sequential(variants[0]).vertex_properties.size(), 3u);  // red green blue
+}
+
+TEST(ObjInChunks, FilesWithErrorsAreLeftToTheSequentialReader) {
+  const std::string base = obj_text({});
+  const std::string broken[] = {
+      base + "f 1 2 99999\n",                         // out of range, in the last chunk
+      "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n" + base,  // not a corner, in the first
+      base.substr(0, base.size() / 2) + "\nv 1 nan 2\n" + base.substr(base.size() / 2),  // not finite, mid-file
+      base + "s abc\n",  // a bad state statement (replayed)
+      base + "f 1 2\n",  // too few corners
+      "",                // empty
+      "# only a comment\n",
+  };
+  for (const std::string& text : broken) {
+    EXPECT_FALSE(in_chunks(text).has_value());
+    EXPECT_THROW(sequential(text), Error);
+  }
+  // And read_obj, which takes the parallel path for large files, reports the sequential
+  // reader's message with the line: a 20 MB file with a bad index on its last line.
+  std::string large = obj_text({});
+  std::size_t faces = 20480;
+  while (large.size() < (std::size_t(20) << 20)) large += obj_text({}).substr(3), faces += 20480;  // without the BOM
+  const std::size_t lines = std::size_t(std::count(large.begin(), large.end(), '\n'));
+  large += "f 1 2 0\n";
+  try {
+    read_obj(large, "large.obj");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& error) {
+    EXPECT_EQ(std::string(error.what()),
+              "large.obj:" + std::to_string(lines + 1) + ": face " + std::to_string(faces) +
+                  ", corner 2: vertex index 0 is invalid: OBJ indices start at 1 (negative ones count back)");
+  }
+}
+
+TEST(WriteItems, WritesEveryItemInOrderAsOneThreadWould) {
+  const std::size_t count = 300000;  // several pipeline chunks
+  io::Writer parallel;
+  io::write_items(parallel, count, [](io::Writer& out, std::size_t i) { out.print("{} {}\n", i, i * i); });
+  std::string expected;
+  for (std::size_t i = 0; i < count; ++i) expected += fmt::format("{} {}\n", i, i * i);
+  EXPECT_EQ(parallel.text(), expected);
+}
+
+TEST(WriteItems, AnItemsExceptionReachesTheCaller) {
+  io::Writer out;
+  EXPECT_THROW(io::write_items(out, 300000,
+                               [](io::Writer& text, std::size_t i) {
+                                 if (i == 123456) throw std::runtime_error("item failed");
+                                 text.write("x\n");
+                               }),
+               std::runtime_error);
+}
+
+TEST(WriteItems, LargeTextFilesRoundTrip) {
+  // icosphere(7): 163,842 vertices and 327,680 faces, so vertex and face lines go through the
+  // parallel writer in every text format.
+  Mesh mesh = icosphere(7);
+  mesh.normals = mesh.positions;
+  const auto dir = test::temp_dir("parallel_text");
+  for (const char* name : {"big.obj", "big.off", "big.ply", "big.stl"}) {
+    WriteOptions options;
+    options.ply_encoding = PlyEncoding::Ascii;
+    options.stl_ascii = true;
+    write_mesh(dir / name, mesh, options);
+    const Mesh back = read_mesh(dir / name);
+    EXPECT_EQ(back.positions, mesh.positions) << name;
+    EXPECT_EQ(back.indices, mesh.indices) << name;
+    if (std::string(name) != "big.stl") EXPECT_EQ(back.normals, mesh.normals) << name;  // STL: facet normals
+  }
+}
+
+}  // namespace
+}  // namespace nk

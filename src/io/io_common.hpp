@@ -99,6 +99,11 @@ void write_atomically(const std::filesystem::path& path, const std::function<voi
 // sequentially, which names the line). read_obj uses it for large files; tests call it.
 std::optional<Mesh> read_obj_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks);
 
+// The parallel OFF read (off.cpp): the header as usual, the vertex and face lines in `chunks`
+// pieces; the sequential reader's mesh, or nothing when the file is not for this path (colours)
+// or has an error. read_off uses it for large files; tests call it.
+std::optional<Mesh> read_off_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks);
+
 // Per-format entry points used by read_mesh / write_mesh.
 void write_obj(Writer& out, const Mesh& mesh, const std::filesystem::path& path);
 void write_ply(Writer& out, const Mesh& mesh, const WriteOptions& options);

@@ -18,8 +18,11 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 
 #include <fast_float/fast_float.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "io_common.hpp"
 
@@ -125,6 +128,15 @@ class OffReader {
     return std::move(mesh_);
   }
 
+  // The header as read() reads it, then the data lines in parallel (read_data_in_chunks);
+  // nothing when that path declines.
+  std::optional<Mesh> read_in_chunks(std::size_t chunks) {
+    read_header();
+    in_header_ = false;
+    if (layout_.colours || !read_data_in_chunks(chunks)) return std::nullopt;
+    return std::move(mesh_);
+  }
+
  private:
   [[noreturn]] void fail(const std::string& what) const { io::fail_at_line(name_, line_, what); }
 
@@ -142,24 +154,13 @@ class OffReader {
       ++line_;
       std::string_view line(start, length);
       const std::size_t hash = line.find('#');
-      split(line.substr(0, hash));
+      split_into(line.substr(0, hash), tokens_);
       // Header comments: those in the header and on lines of their own before the first vertex.
       if (hash != std::string_view::npos && (in_header_ || (before_data_ && tokens_.empty())))
         keep_comment(line.substr(hash + 1));
       if (!in_header_ && !tokens_.empty()) before_data_ = false;
     }
     return true;
-  }
-
-  void split(std::string_view line) {
-    std::size_t at = 0;
-    for (;;) {
-      while (at < line.size() && is_blank(line[at])) ++at;
-      if (at == line.size()) return;
-      const std::size_t begin = at;
-      while (at < line.size() && !is_blank(line[at])) ++at;
-      tokens_.push_back(line.substr(begin, at - begin));
-    }
   }
 
   // One space after '#' is the usual separator, not part of the text; write_off puts it back.
@@ -345,6 +346,159 @@ class OffReader {
     face_colours_.add_rgba(face, &tokens_[first], count, values);
   }
 
+  // ---- the parallel path
+
+  // The vertex and face lines after the header, parsed in `chunk_count` pieces on all threads,
+  // into mesh_. Declines (false, mesh_ untouched: the sequential reader then reads from the
+  // same place, and names the line of any error) on colours, face colours, any error, and
+  // data lines that do not add up to the declared counts.
+  bool read_data_in_chunks(std::size_t chunk_count) {
+    const std::string_view data = bytes_.substr(position_);
+    std::vector<OffChunk> chunks = cut_into_chunks(data, chunk_count);
+    tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) { chunks[k].data_lines = count_data_lines(chunks[k].bytes); });
+    std::size_t lines = 0;
+    for (OffChunk& chunk : chunks) chunk.first_line = lines, lines += chunk.data_lines;
+    if (lines != vertex_count_ + face_count_) return false;
+    tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) { count_corners(chunks[k]); });
+    std::size_t corners = 0;
+    for (OffChunk& chunk : chunks) {
+      if (!chunk.ok) return false;
+      chunk.first_corner = corners, corners += chunk.corners;
+    }
+    if (corners >= std::numeric_limits<std::uint32_t>::max()) return false;
+    Mesh mesh;
+    mesh.positions.resize(vertex_count_);
+    if (layout_.normals) mesh.normals.resize(vertex_count_);
+    if (layout_.texcoords) mesh.texcoords.resize(vertex_count_);
+    mesh.indices.resize(corners);
+    if (corners != 3 * face_count_) mesh.face_offsets.assign(face_count_ + 1, 0);
+    tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) { parse_chunk(chunks[k], mesh); });
+    if (!std::all_of(chunks.begin(), chunks.end(), [](const OffChunk& chunk) { return chunk.ok; })) return false;
+    for (std::string_view comment : chunks.front().comments) keep_comment(comment);
+    mesh.comments = std::move(mesh_.comments);
+    mesh_ = std::move(mesh);
+    return true;
+  }
+
+  struct OffChunk {
+    std::string_view bytes;
+    std::size_t data_lines = 0, first_line = 0;  // lines holding data: in it, and before it
+    std::size_t corners = 0, first_corner = 0;   // of its face lines
+    bool ok = true;
+    std::vector<std::string_view> comments;      // comment-only lines before the first data line
+  };
+
+  static std::vector<OffChunk> cut_into_chunks(std::string_view data, std::size_t count) {
+    std::vector<OffChunk> chunks;
+    for (std::size_t begin = 0, k = 1; begin < data.size(); ++k) {
+      std::size_t end = k >= count ? data.size() : std::max(begin, data.size() * k / count);
+      const std::size_t newline = data.find('\n', end);
+      end = newline == std::string_view::npos ? data.size() : newline + 1;
+      chunks.push_back({});
+      chunks.back().bytes = data.substr(begin, end - begin);
+      begin = end;
+    }
+    if (chunks.empty()) chunks.push_back({});
+    return chunks;
+  }
+
+  // Calls visit(line without its comment) for every line of `bytes` that holds data.
+  template <typename Visit>
+  static void for_each_data_line(std::string_view bytes, const Visit& visit) {
+    while (!bytes.empty()) {
+      const void* newline = std::memchr(bytes.data(), '\n', bytes.size());
+      const std::size_t length = newline ? std::size_t(static_cast<const char*>(newline) - bytes.data()) : bytes.size();
+      std::string_view line = bytes.substr(0, length);
+      bytes.remove_prefix(std::min(bytes.size(), length + 1));
+      line = line.substr(0, line.find('#'));
+      if (std::any_of(line.begin(), line.end(), [](char c) { return !is_blank(c); })) visit(line);
+    }
+  }
+
+  static std::size_t count_data_lines(std::string_view bytes) {
+    std::size_t lines = 0;
+    for_each_data_line(bytes, [&](std::string_view) { ++lines; });
+    return lines;
+  }
+
+  // The corners its face lines declare (the first number of each).
+  void count_corners(OffChunk& chunk) const {
+    std::size_t line = chunk.first_line;
+    for_each_data_line(chunk.bytes, [&](std::string_view text) {
+      if (line++ < vertex_count_) return;
+      std::uint64_t corners = 0;
+      std::size_t at = 0;
+      while (is_blank(text[at])) ++at;
+      const std::size_t end = std::min(text.find_first_of(" \t\r\v\f", at), text.size());
+      if (!parse_count(text.substr(at, end - at), corners) || corners < 3 || corners > text.size()) chunk.ok = false;
+      else chunk.corners += std::size_t(corners);
+    });
+  }
+
+  // The second pass; any problem clears chunk.ok.
+  void parse_chunk(OffChunk& chunk, Mesh& mesh) const {
+    const std::size_t fixed = 3 + (layout_.normals ? 3 : 0) + (layout_.texcoords ? 2 : 0);
+    std::size_t line = chunk.first_line, corner = chunk.first_corner;
+    bool data_seen = false;
+    std::vector<std::string_view> tokens;
+    auto number = [&](std::string_view token, float& value) {
+      if (!parse_float(token, value) || !std::isfinite(value)) chunk.ok = false;
+    };
+    std::string_view rest = chunk.bytes;
+    while (chunk.ok && !rest.empty()) {
+      const void* newline = std::memchr(rest.data(), '\n', rest.size());
+      const std::size_t length = newline ? std::size_t(static_cast<const char*>(newline) - rest.data()) : rest.size();
+      const std::string_view full = rest.substr(0, length);
+      rest.remove_prefix(std::min(rest.size(), length + 1));
+      const std::size_t hash = full.find('#');
+      tokens.clear();
+      split_into(full.substr(0, hash), tokens);
+      if (tokens.empty()) {
+        if (hash != std::string_view::npos && !data_seen && chunk.first_line == 0) chunk.comments.push_back(full.substr(hash + 1));
+        continue;
+      }
+      data_seen = true;
+      const std::size_t element = line++;
+      if (element < vertex_count_) {
+        if (tokens.size() != fixed) {
+          chunk.ok = false;
+          break;
+        }
+        float values[8];
+        for (std::size_t i = 0; i < fixed; ++i) number(tokens[i], values[i]);
+        mesh.positions[element] = {values[0], values[1], values[2]};
+        if (layout_.normals) mesh.normals[element] = {values[3], values[4], values[5]};
+        if (layout_.texcoords) mesh.texcoords[element] = {values[fixed - 2], values[fixed - 1]};
+        continue;
+      }
+      const std::size_t face = element - vertex_count_;
+      std::uint64_t corners = 0;
+      if (!parse_count(tokens[0], corners) || corners + 1 != tokens.size() ||
+          corner + corners > chunk.first_corner + chunk.corners) {  // face colours, or an error
+        chunk.ok = false;
+        break;
+      }
+      for (std::size_t k = 1; k < tokens.size(); ++k) {
+        std::uint64_t index = 0;
+        if (!parse_count(tokens[k], index) || index >= vertex_count_) chunk.ok = false;
+        mesh.indices[corner++] = std::uint32_t(index);
+      }
+      if (!mesh.face_offsets.empty()) mesh.face_offsets[face + 1] = std::uint32_t(corner);
+    }
+    if (corner != chunk.first_corner + chunk.corners) chunk.ok = false;
+  }
+
+  static void split_into(std::string_view line, std::vector<std::string_view>& tokens) {
+    std::size_t at = 0;
+    for (;;) {
+      while (at < line.size() && is_blank(line[at])) ++at;
+      if (at == line.size()) return;
+      const std::size_t begin = at;
+      while (at < line.size() && !is_blank(line[at])) ++at;
+      tokens.push_back(line.substr(begin, at - begin));
+    }
+  }
+
   std::string_view bytes_;
   const std::string& name_;
   Mesh mesh_;
@@ -425,9 +579,29 @@ void write_space_number(io::Writer& out, float value) {
   out.number(value);
 }
 
+// Files below this size are read on one thread: cutting them up would not pay.
+constexpr std::size_t parallel_off_bytes = std::size_t(16) << 20;
+
 }  // namespace
 
-Mesh read_off(std::string_view bytes, const std::string& name) { return OffReader(bytes, name).read(); }
+Mesh read_off(std::string_view bytes, const std::string& name) {
+  const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  if (bytes.size() >= parallel_off_bytes && threads > 1)
+    if (std::optional<Mesh> mesh = io::read_off_in_chunks(bytes, name, 8 * threads)) return std::move(*mesh);
+  return OffReader(bytes, name).read();
+}
+
+namespace io {
+
+std::optional<Mesh> read_off_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks) {
+  try {
+    return OffReader(bytes, name).read_in_chunks(std::max<std::size_t>(1, chunks));
+  } catch (const Error&) {
+    return std::nullopt;  // a header error: the sequential reader reports it
+  }
+}
+
+}  // namespace io
 
 namespace io {
 

@@ -171,6 +171,86 @@ TEST(ObjInChunks, FilesWithErrorsAreLeftToTheSequentialReader) {
   }
 }
 
+// ---- OFF -----------------------------------------------------------------------------------
+
+std::string off_text(bool normals, bool texcoords, bool quads, bool crlf) {
+  const Mesh sphere = icosphere(5);
+  const char* eol = crlf ? "\r\n" : "\n";
+  std::ostringstream out;
+  out << (texcoords ? "ST" : "") << (normals ? "N" : "") << "OFF # keyword" << eol;
+  out << "# header comment" << eol;
+  out << sphere.positions.size() << ' ' << sphere.face_count() << " 0" << eol << eol;
+  out << "# before the data" << eol << "   " << eol;
+  for (std::size_t v = 0; v < sphere.positions.size(); ++v) {
+    const Vec3& p = sphere.positions[v];
+    out << p.x << ' ' << p.y << '\t' << p.z;
+    if (normals) out << ' ' << p.x << ' ' << p.y << ' ' << p.z;
+    if (texcoords) out << ' ' << p.x * 0.5f << ' ' << p.y * 0.5f;
+    if (v % 1000 == 0) out << " # a comment on a data line";
+    out << eol;
+    if (v % 777 == 0) out << "# between vertices" << eol << eol;
+  }
+  for (std::size_t f = 0; f < sphere.face_count(); ++f) {
+    const std::uint32_t* i = sphere.indices.data() + 3 * f;
+    if (quads && f % 9 == 0)
+      out << "4 " << i[0] << ' ' << i[1] << ' ' << i[2] << ' ' << (i[0] == 0 ? 1 : 0) << eol;
+    else
+      out << "3 " << i[0] << ' ' << i[1] << ' ' << i[2] << eol;
+  }
+  return out.str();
+}
+
+void expect_same_off_mesh(const Mesh& a, const Mesh& b) {
+  EXPECT_EQ(a.positions, b.positions);
+  EXPECT_EQ(a.indices, b.indices);
+  EXPECT_EQ(a.face_offsets, b.face_offsets);
+  EXPECT_EQ(a.normals, b.normals);
+  EXPECT_EQ(a.texcoords, b.texcoords);
+  EXPECT_EQ(a.comments, b.comments);
+  EXPECT_EQ(a.vertex_properties.size(), b.vertex_properties.size());
+  EXPECT_EQ(a.face_properties.size(), b.face_properties.size());
+}
+
+TEST(OffInChunks, EveryLayoutGivesTheSequentialMesh) {
+  for (int variant = 0; variant < 16; ++variant) {
+    const bool normals = variant & 1, texcoords = variant & 2, quads = variant & 4, crlf = variant & 8;
+    const std::string text = off_text(normals, texcoords, quads, crlf);
+    const Mesh expected = read_off(text, "t.off");  // a few MB: read on one thread
+    ASSERT_EQ(expected.face_count(), 20480u);
+    EXPECT_EQ(expected.comments, (std::vector<std::string>{"keyword", "header comment", "before the data"}));
+    for (std::size_t chunks : {2, 13, 64}) {
+      SCOPED_TRACE(testing::Message() << "variant " << variant << " chunks " << chunks);
+      const std::optional<Mesh> parallel = io::read_off_in_chunks(text, "t.off", chunks);
+      ASSERT_TRUE(parallel.has_value());
+      expect_same_off_mesh(*parallel, expected);
+    }
+  }
+}
+
+TEST(OffInChunks, ColoursAndErrorsAreLeftToTheSequentialReader) {
+  const std::string base = off_text(false, false, false, false);
+  const std::string header = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n";
+  const std::string declined[] = {
+      "C" + base.substr(0, base.find('\n')) + "\n" + "3 1 0\n0 0 0 255 0 0\n1 0 0 0 255 0\n0 1 0 0 0 255\n3 0 1 2\n",
+      header + "3 0 1 2 255 0 0\n",   // a face colour
+      header + "3 0 1 3\n",           // out of range
+      header + "3 0 1 x\n",           // not an index
+      header + "2 0 1\n",             // too few corners
+      header + "3 0 1 2\n3 0 1 2\n",  // more than declared
+      "OFF\n3 1 0\n0 0 0\n1 0 0\n",   // truncated
+      "OFF\n3 1 0\n0 0 nan\n1 0 0\n0 1 0\n3 0 1 2\n",
+      "OFF\n3 1 0\n0 0\n1 0 0\n0 1 0\n3 0 1 2\n",  // a vertex short of a number
+      "NOFF x\n",                                  // a header error
+  };
+  for (std::size_t k = 0; k < std::size(declined); ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_FALSE(io::read_off_in_chunks(declined[k], "t.off", 4).has_value());
+  }
+  EXPECT_NO_THROW(read_off(declined[0], "t.off"));  // colours are fine, just not parallel
+  EXPECT_NO_THROW(read_off(declined[1], "t.off"));
+  for (std::size_t k = 2; k < std::size(declined); ++k) EXPECT_THROW(read_off(declined[k], "t.off"), Error) << k;
+}
+
 TEST(WriteItems, WritesEveryItemInOrderAsOneThreadWould) {
   const std::size_t count = 300000;  // several pipeline chunks
   io::Writer parallel;

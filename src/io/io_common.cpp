@@ -72,6 +72,18 @@ void Writer::flush() {
   buffer_.clear();
 }
 
+std::vector<std::string_view> cut_at_lines(std::string_view text, std::size_t count) {
+  std::vector<std::string_view> pieces;
+  for (std::size_t begin = 0, k = 1; begin < text.size(); ++k) {
+    const std::size_t target = k >= count ? text.size() : std::max(begin, text.size() * k / count);
+    const std::size_t newline = text.find('\n', target);
+    const std::size_t end = newline == std::string_view::npos ? text.size() : newline + 1;
+    pieces.push_back(text.substr(begin, end - begin));
+    begin = end;
+  }
+  return pieces;
+}
+
 void write_items(Writer& out, std::size_t count, const std::function<void(Writer&, std::size_t)>& item) {
   // Items per chunk: a vertex or face line is 20-60 bytes, so a chunk is ~0.5-1 MB of text.
   constexpr std::size_t chunk_items = std::size_t(1) << 14;

@@ -1,12 +1,15 @@
 // Shared plumbing of the format readers and writers (internal to src/io).
 #pragma once
 
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <fmt/compile.h>
 #include <fmt/format.h>
@@ -82,6 +85,23 @@ class Writer {
   std::string buffer_;
   bool failed_ = false;
 };
+
+// `text` cut into about `count` pieces of similar size, each ending at a line end (the last at
+// the end of `text`), for parsing in parallel. No pieces for empty text.
+std::vector<std::string_view> cut_at_lines(std::string_view text, std::size_t count);
+
+// Calls visit(line) for every line of `text`, without its '\n' and a '\r' before it.
+template <typename Visit>
+void for_each_line(std::string_view text, const Visit& visit) {
+  while (!text.empty()) {
+    const void* newline = std::memchr(text.data(), '\n', text.size());
+    const std::size_t length = newline ? std::size_t(static_cast<const char*>(newline) - text.data()) : text.size();
+    std::string_view line = text.substr(0, length);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    visit(line);
+    text.remove_prefix(std::min(text.size(), length + 1));
+  }
+}
 
 // Writes item(w, i) for i in [0, count) to `out`, in order. Large counts are formatted in
 // parallel, chunk by chunk, into in-memory Writers and written in order as they are done

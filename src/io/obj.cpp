@@ -699,19 +699,6 @@ ObjStatement classify(std::string_view line, std::string_view& rest) {
   return ObjStatement::other;
 }
 
-// Calls visit(line) for each line of `chunk` (without its '\n' and a CR before it).
-template <typename Visit>
-void for_each_line(std::string_view chunk, const Visit& visit) {
-  while (!chunk.empty()) {
-    const void* newline = std::memchr(chunk.data(), '\n', chunk.size());
-    const std::size_t length = newline ? std::size_t(static_cast<const char*>(newline) - chunk.data()) : chunk.size();
-    std::string_view line = chunk.substr(0, length);
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    visit(line);
-    chunk.remove_prefix(std::min(chunk.size(), length + 1));
-  }
-}
-
 struct ObjChunk {
   std::string_view bytes;
   // Counted by the first pass; `before` is the sum over earlier chunks.
@@ -725,7 +712,7 @@ struct ObjChunk {
 };
 
 void count_chunk(ObjChunk& chunk) {
-  for_each_line(chunk.bytes, [&](std::string_view line) {
+  io::for_each_line(chunk.bytes, [&](std::string_view line) {
     // A backslash continues any line, comments included (StatementReader).
     std::string_view trailing = line;
     while (!trailing.empty() && is_blank(trailing.back())) trailing.remove_suffix(1);
@@ -776,7 +763,7 @@ class ObjChunkParser : ObjSyntax {
             chunk.before.corners + chunk.counts.corners};
     const bool first_chunk = at.positions + at.texcoords + at.normals + at.faces == 0;
     bool seen_statement = !first_chunk;
-    for_each_line(chunk.bytes, [&](std::string_view line) {
+    io::for_each_line(chunk.bytes, [&](std::string_view line) {
       std::string_view rest;
       switch (classify(line, rest)) {
         case ObjStatement::blank: return;
@@ -849,14 +836,7 @@ constexpr std::size_t parallel_obj_bytes = std::size_t(16) << 20;
 std::optional<Mesh> read_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunk_count) {
   if (bytes.substr(0, 3) == "\xEF\xBB\xBF") bytes.remove_prefix(3);  // UTF-8 byte order mark
   std::vector<ObjChunk> chunks;
-  for (std::size_t begin = 0, k = 1; begin < bytes.size(); ++k) {
-    std::size_t end = k >= chunk_count ? bytes.size() : std::max(begin, bytes.size() * k / chunk_count);
-    const std::size_t newline = bytes.find('\n', end);
-    end = newline == std::string_view::npos ? bytes.size() : newline + 1;
-    chunks.push_back({});
-    chunks.back().bytes = bytes.substr(begin, end - begin);
-    begin = end;
-  }
+  for (const std::string_view piece : io::cut_at_lines(bytes, chunk_count)) chunks.emplace_back().bytes = piece;
   tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) { count_chunk(chunks[k]); });
   ObjChunk::Counts total;
   unsigned forms = 0;

@@ -354,7 +354,9 @@ class OffReader {
   // data lines that do not add up to the declared counts.
   bool read_data_in_chunks(std::size_t chunk_count) {
     const std::string_view data = bytes_.substr(position_);
-    std::vector<OffChunk> chunks = cut_into_chunks(data, chunk_count);
+    std::vector<OffChunk> chunks;
+    for (const std::string_view piece : io::cut_at_lines(data, chunk_count)) chunks.emplace_back().bytes = piece;
+    if (chunks.empty()) chunks.push_back({});  // no data lines: still one chunk, to count the faces (none)
     tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) { chunks[k].data_lines = count_data_lines(chunks[k].bytes); });
     std::size_t lines = 0;
     for (OffChunk& chunk : chunks) chunk.first_line = lines, lines += chunk.data_lines;
@@ -374,7 +376,8 @@ class OffReader {
     if (corners != 3 * face_count_) mesh.face_offsets.assign(face_count_ + 1, 0);
     tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) { parse_chunk(chunks[k], mesh); });
     if (!std::all_of(chunks.begin(), chunks.end(), [](const OffChunk& chunk) { return chunk.ok; })) return false;
-    for (std::string_view comment : chunks.front().comments) keep_comment(comment);
+    for (const OffChunk& chunk : chunks)  // only chunks before the first data line have any
+      for (std::string_view comment : chunk.comments) keep_comment(comment);
     mesh.comments = std::move(mesh_.comments);
     mesh_ = std::move(mesh);
     return true;
@@ -388,31 +391,13 @@ class OffReader {
     std::vector<std::string_view> comments;      // comment-only lines before the first data line
   };
 
-  static std::vector<OffChunk> cut_into_chunks(std::string_view data, std::size_t count) {
-    std::vector<OffChunk> chunks;
-    for (std::size_t begin = 0, k = 1; begin < data.size(); ++k) {
-      std::size_t end = k >= count ? data.size() : std::max(begin, data.size() * k / count);
-      const std::size_t newline = data.find('\n', end);
-      end = newline == std::string_view::npos ? data.size() : newline + 1;
-      chunks.push_back({});
-      chunks.back().bytes = data.substr(begin, end - begin);
-      begin = end;
-    }
-    if (chunks.empty()) chunks.push_back({});
-    return chunks;
-  }
-
   // Calls visit(line without its comment) for every line of `bytes` that holds data.
   template <typename Visit>
   static void for_each_data_line(std::string_view bytes, const Visit& visit) {
-    while (!bytes.empty()) {
-      const void* newline = std::memchr(bytes.data(), '\n', bytes.size());
-      const std::size_t length = newline ? std::size_t(static_cast<const char*>(newline) - bytes.data()) : bytes.size();
-      std::string_view line = bytes.substr(0, length);
-      bytes.remove_prefix(std::min(bytes.size(), length + 1));
+    io::for_each_line(bytes, [&](std::string_view line) {
       line = line.substr(0, line.find('#'));
       if (std::any_of(line.begin(), line.end(), [](char c) { return !is_blank(c); })) visit(line);
-    }
+    });
   }
 
   static std::size_t count_data_lines(std::string_view bytes) {
@@ -444,39 +429,35 @@ class OffReader {
     auto number = [&](std::string_view token, float& value) {
       if (!parse_float(token, value) || !std::isfinite(value)) chunk.ok = false;
     };
-    std::string_view rest = chunk.bytes;
-    while (chunk.ok && !rest.empty()) {
-      const void* newline = std::memchr(rest.data(), '\n', rest.size());
-      const std::size_t length = newline ? std::size_t(static_cast<const char*>(newline) - rest.data()) : rest.size();
-      const std::string_view full = rest.substr(0, length);
-      rest.remove_prefix(std::min(rest.size(), length + 1));
+    io::for_each_line(chunk.bytes, [&](std::string_view full) {
+      if (!chunk.ok) return;
       const std::size_t hash = full.find('#');
       tokens.clear();
       split_into(full.substr(0, hash), tokens);
       if (tokens.empty()) {
         if (hash != std::string_view::npos && !data_seen && chunk.first_line == 0) chunk.comments.push_back(full.substr(hash + 1));
-        continue;
+        return;
       }
       data_seen = true;
       const std::size_t element = line++;
       if (element < vertex_count_) {
         if (tokens.size() != fixed) {
           chunk.ok = false;
-          break;
+          return;
         }
         float values[8];
         for (std::size_t i = 0; i < fixed; ++i) number(tokens[i], values[i]);
         mesh.positions[element] = {values[0], values[1], values[2]};
         if (layout_.normals) mesh.normals[element] = {values[3], values[4], values[5]};
         if (layout_.texcoords) mesh.texcoords[element] = {values[fixed - 2], values[fixed - 1]};
-        continue;
+        return;
       }
       const std::size_t face = element - vertex_count_;
       std::uint64_t corners = 0;
       if (!parse_count(tokens[0], corners) || corners + 1 != tokens.size() ||
           corner + corners > chunk.first_corner + chunk.corners) {  // face colours, or an error
         chunk.ok = false;
-        break;
+        return;
       }
       for (std::size_t k = 1; k < tokens.size(); ++k) {
         std::uint64_t index = 0;
@@ -484,7 +465,7 @@ class OffReader {
         mesh.indices[corner++] = std::uint32_t(index);
       }
       if (!mesh.face_offsets.empty()) mesh.face_offsets[face + 1] = std::uint32_t(corner);
-    }
+    });
     if (corner != chunk.first_corner + chunk.corners) chunk.ok = false;
   }
 

@@ -181,6 +181,7 @@ std::string off_text(bool normals, bool texcoords, bool quads, bool crlf) {
   out << "# header comment" << eol;
   out << sphere.positions.size() << ' ' << sphere.face_count() << " 0" << eol << eol;
   out << "# before the data" << eol << "   " << eol;
+  for (int k = 0; k < 20000; ++k) out << "# long comment block before the data, over several chunks" << eol;
   for (std::size_t v = 0; v < sphere.positions.size(); ++v) {
     const Vec3& p = sphere.positions[v];
     out << p.x << ' ' << p.y << '\t' << p.z;
@@ -217,7 +218,8 @@ TEST(OffInChunks, EveryLayoutGivesTheSequentialMesh) {
     const std::string text = off_text(normals, texcoords, quads, crlf);
     const Mesh expected = read_off(text, "t.off");  // a few MB: read on one thread
     ASSERT_EQ(expected.face_count(), 20480u);
-    EXPECT_EQ(expected.comments, (std::vector<std::string>{"keyword", "header comment", "before the data"}));
+    ASSERT_EQ(expected.comments.size(), 20003u);
+    EXPECT_EQ(expected.comments[2], "before the data");
     for (std::size_t chunks : {2, 13, 64}) {
       SCOPED_TRACE(testing::Message() << "variant " << variant << " chunks " << chunks);
       const std::optional<Mesh> parallel = io::read_off_in_chunks(text, "t.off", chunks);
@@ -249,6 +251,24 @@ TEST(OffInChunks, ColoursAndErrorsAreLeftToTheSequentialReader) {
   EXPECT_NO_THROW(read_off(declined[0], "t.off"));  // colours are fine, just not parallel
   EXPECT_NO_THROW(read_off(declined[1], "t.off"));
   for (std::size_t k = 2; k < std::size(declined); ++k) EXPECT_THROW(read_off(declined[k], "t.off"), Error) << k;
+}
+
+TEST(CutAtLines, PiecesEndAtLineEndsAndCoverTheText) {
+  EXPECT_EQ(io::cut_at_lines("a\nbb\nccc\n", 2), (std::vector<std::string_view>{"a\nbb\n", "ccc\n"}));
+  EXPECT_EQ(io::cut_at_lines("a\nbb\nccc\n", 1), (std::vector<std::string_view>{"a\nbb\nccc\n"}));
+  EXPECT_EQ(io::cut_at_lines("a\nbb\nccc", 100), (std::vector<std::string_view>{"a\n", "bb\n", "ccc"}));
+  EXPECT_TRUE(io::cut_at_lines("", 4).empty());
+  const std::string text = obj_text({});
+  for (std::size_t count : {3, 16, 1000}) {
+    const auto pieces = io::cut_at_lines(text, count);
+    EXPECT_LE(pieces.size(), count);
+    std::string joined;
+    for (const std::string_view piece : pieces) {
+      EXPECT_EQ(piece.back(), '\n');
+      joined += piece;
+    }
+    EXPECT_EQ(joined, text);
+  }
 }
 
 TEST(WriteItems, WritesEveryItemInOrderAsOneThreadWould) {

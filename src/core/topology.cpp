@@ -3,11 +3,16 @@
 // Counting sort by vertex, in two passes over the corners. Both passes use the same
 // vertex-range partition as the normal kernels (mesh_scan.hpp): a task fills only the lists of
 // the vertices it owns, scanning corners in ascending order, so each list comes out sorted and
-// the arrays are identical for any thread count.
+// the arrays are identical for any thread count. On a mesh in cache-hostile vertex order the
+// lists are built over its first-use renumbering and moved back (vertex_order.hpp).
 #include "normalkit/topology.hpp"
 
 #include <limits>
 #include <numeric>
+#include <span>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <string>
 
 #include "mesh_scan.hpp"
@@ -35,6 +40,28 @@ void for_corners_in_range(const MeshView& mesh, const detail::BlockBounds& bound
   }
 }
 
+// The vertex -> corner lists (CSR) of a valid mesh: a counting pass, offsets, a fill pass. Both
+// passes use the normal kernels' vertex-range partition, so each list comes out ascending and
+// the arrays are the same for any thread count.
+template <typename Array>
+void build_lists(const MeshView& mesh, const detail::BlockBounds& bounds, Array& corner_offsets, Array& vertex_corners) {
+  const std::size_t vertices = mesh.vertex_count();
+  corner_offsets.assign(vertices + 1, 0);
+  std::uint32_t* offsets = corner_offsets.data();
+  detail::for_vertex_ranges(vertices, mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
+    for_corners_in_range(mesh, bounds, first, end, [&](std::uint32_t, std::uint32_t v) { ++offsets[v + 1]; });
+  });
+  std::partial_sum(corner_offsets.begin(), corner_offsets.end(), corner_offsets.begin());
+  vertex_corners.resize(mesh.indices.size());
+  std::uint32_t* corners = vertex_corners.data();
+  detail::for_vertex_ranges(vertices, mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
+    // Each task advances its own vertices' cursors: copy of the offsets for its range.
+    std::vector<std::uint32_t> cursor(offsets + first, offsets + end);
+    for_corners_in_range(mesh, bounds, first, end,
+                         [&](std::uint32_t c, std::uint32_t v) { corners[cursor[v - first]++] = c; });
+  });
+}
+
 }  // namespace
 
 Topology Topology::build(const MeshView& input, const TopologyOptions& options) {
@@ -59,22 +86,34 @@ Topology Topology::build(const MeshView& input, const TopologyOptions& options) 
   const MeshView mesh = topology.view(input.positions);
   if (options.weld) bounds = detail::check_indices(mesh);  // the welded indices have their own bounds
 
-  // Counting pass, then offsets, then the fill pass.
   const std::size_t vertices = topology.vertex_count_;
-  topology.corner_offsets_.assign(vertices + 1, 0);
-  std::uint32_t* offsets = topology.corner_offsets_.data();
-  detail::for_vertex_ranges(vertices, mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
-    for_corners_in_range(mesh, bounds, first, end, [&](std::uint32_t, std::uint32_t v) { ++offsets[v + 1]; });
-  });
-  std::partial_sum(topology.corner_offsets_.begin(), topology.corner_offsets_.end(), topology.corner_offsets_.begin());
-  topology.vertex_corners_.resize(mesh.indices.size());
-  std::uint32_t* corners = topology.vertex_corners_.data();
-  detail::for_vertex_ranges(vertices, mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
-    // Each task advances its own vertices' cursors: copy of the offsets for its range.
-    std::vector<std::uint32_t> cursor(offsets + first, offsets + end);
-    for_corners_in_range(mesh, bounds, first, end,
-                         [&](std::uint32_t c, std::uint32_t v) { corners[cursor[v - first]++] = c; });
-  });
+  if (!detail::visits_vertices_poorly(mesh)) {
+    build_lists(mesh, bounds, topology.corner_offsets_, topology.vertex_corners_);
+  } else {
+    // Cache-hostile order: renumber in first-use order (kept for the normal kernels), build the
+    // lists there, where the counting and filling scatters hit the caches, then move each list
+    // to its vertex's input number (one random access per vertex instead of per corner). The
+    // lists hold corners, which renumbering does not change, so they are the same lists.
+    topology.first_use_order_.resize(vertices);
+    topology.first_use_indices_.resize(mesh.indices.size());
+    detail::first_use_order(mesh.indices, vertices, topology.first_use_order_, topology.first_use_indices_);
+    const MeshView renumbered{mesh.positions, topology.first_use_indices_, mesh.face_offsets};
+    detail::BlockBounds renumbered_bounds = detail::check_indices(renumbered);
+    Indices offsets, lists;
+    build_lists(renumbered, renumbered_bounds, offsets, lists);
+    const std::span<const std::uint32_t> order = topology.first_use_order_;
+    topology.corner_offsets_.assign(vertices + 1, 0);
+    for (std::size_t n = 0; n < vertices; ++n) topology.corner_offsets_[order[n] + 1] = offsets[n + 1] - offsets[n];
+    std::partial_sum(topology.corner_offsets_.begin(), topology.corner_offsets_.end(), topology.corner_offsets_.begin());
+    topology.vertex_corners_.resize(mesh.indices.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices, 1 << 14), [&](const tbb::blocked_range<std::size_t>& range) {
+      for (std::size_t n = range.begin(); n < range.end(); ++n)
+        std::copy(lists.begin() + offsets[n], lists.begin() + offsets[n + 1],
+                  topology.vertex_corners_.begin() + topology.corner_offsets_[order[n]]);
+    });
+    topology.first_use_block_min_ = std::move(renumbered_bounds.min_vertex);
+    topology.first_use_block_max_ = std::move(renumbered_bounds.max_vertex);
+  }
 
   if (!mesh.face_offsets.empty()) {
     topology.corner_faces_.resize(mesh.indices.size());
@@ -84,16 +123,6 @@ Topology Topology::build(const MeshView& input, const TopologyOptions& options) 
   }
   topology.block_min_ = std::move(bounds.min_vertex);
   topology.block_max_ = std::move(bounds.max_vertex);
-
-  if (detail::visits_vertices_poorly(mesh)) {
-    topology.first_use_order_.resize(vertices);
-    topology.first_use_indices_.resize(mesh.indices.size());
-    detail::first_use_order(mesh.indices, vertices, topology.first_use_order_, topology.first_use_indices_);
-    detail::BlockBounds renumbered = detail::check_indices(
-        {mesh.positions, topology.first_use_indices_, mesh.face_offsets});
-    topology.first_use_block_min_ = std::move(renumbered.min_vertex);
-    topology.first_use_block_max_ = std::move(renumbered.max_vertex);
-  }
   return topology;
 }
 

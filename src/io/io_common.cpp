@@ -4,8 +4,8 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <memory>
 #include <random>
+#include <vector>
 
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
@@ -91,32 +91,38 @@ void write_items(Writer& out, std::size_t count, const std::function<void(Writer
     for (std::size_t i = 0; i < count; ++i) item(out, i);
     return;
   }
-  struct Chunk {
-    std::size_t first = 0, end = 0;
-    std::shared_ptr<Writer> text;
-  };
-  std::size_t next = 0;
+  // Chunks carry no ownership: when an item throws, the pipeline is cancelled without
+  // destroying the chunks in flight, so their buffers live here. Chunk k uses buffer
+  // k % tokens: chunks leave the last (in-order) stage in order, so with at most `tokens` in
+  // flight, chunk k is written before chunk k + tokens starts.
   const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const std::size_t tokens = 2 * threads;
+  std::vector<Writer> buffers(tokens);
+  struct Chunk {
+    std::size_t first = 0, end = 0, buffer = 0;
+  };
+  std::size_t next = 0, issued = 0;
   tbb::parallel_pipeline(
-      2 * threads,
+      tokens,
       tbb::make_filter<void, Chunk>(tbb::filter_mode::serial_in_order,
                                     [&](tbb::flow_control& control) {
                                       if (next == count) {
                                         control.stop();
                                         return Chunk{};
                                       }
-                                      const Chunk chunk{next, std::min(count, next + chunk_items), nullptr};
+                                      const Chunk chunk{next, std::min(count, next + chunk_items), issued++ % tokens};
                                       next = chunk.end;
                                       return chunk;
                                     }) &
           tbb::make_filter<Chunk, Chunk>(tbb::filter_mode::parallel,
                                          [&](Chunk chunk) {
-                                           chunk.text = std::make_shared<Writer>();
-                                           for (std::size_t i = chunk.first; i < chunk.end; ++i) item(*chunk.text, i);
+                                           Writer& text = buffers[chunk.buffer];
+                                           text.clear();
+                                           for (std::size_t i = chunk.first; i < chunk.end; ++i) item(text, i);
                                            return chunk;
                                          }) &
           tbb::make_filter<Chunk, void>(tbb::filter_mode::serial_in_order,
-                                        [&](const Chunk& chunk) { out.write(chunk.text->text()); }));
+                                        [&](const Chunk& chunk) { out.write(buffers[chunk.buffer].text()); }));
 }
 
 void write_atomically(const std::filesystem::path& path, const std::function<void(Writer&)>& emit) {

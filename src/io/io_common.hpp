@@ -76,8 +76,9 @@ class Writer {
   // To the file: written out once the buffer holds `capacity` bytes. In memory: nothing.
   void flush();
   bool failed() const { return failed_; }
-  // In memory: the text so far.
+  // In memory: the text so far, and starting again (keeping the capacity).
   std::string_view text() const { return buffer_; }
+  void clear() { buffer_.clear(); }
 
  private:
   static constexpr std::size_t capacity = 1 << 20;

@@ -2,6 +2,7 @@
 // vertex normals compute on a renumbered copy, and that the copy changes no bit of any result.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -148,6 +149,16 @@ TEST(VertexOrder, TopologyAndWeldPathsRenumberToo) {
   EXPECT_EQ(topology.first_use_indices()[0], 0u);
   EXPECT_EQ(topology.first_use_order()[0], shuffled.indices[0]);
   EXPECT_TRUE(Topology::build(ordered.view()).first_use_order().empty());
+  // Its lists, built over the renumbering and moved back, are each vertex's corners, ascending.
+  std::vector<std::vector<std::uint32_t>> lists(shuffled.positions.size());
+  for (std::size_t c = 0; c < shuffled.indices.size(); ++c) lists[shuffled.indices[c]].push_back(std::uint32_t(c));
+  std::size_t wrong = 0;
+  for (std::size_t v = 0; v < lists.size(); ++v) {
+    const auto got = topology.corners_of(std::uint32_t(v));
+    wrong += !std::equal(got.begin(), got.end(), lists[v].begin(), lists[v].end());
+  }
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_EQ(topology.corner_offsets().back(), shuffled.indices.size());
   std::vector<Vec3> reused(direct.size());
   vertex_normals(topology, shuffled.positions, reused);
   for (std::size_t v = 0; v < direct.size(); ++v) mapped[v] = reused[new_of_old[v]];

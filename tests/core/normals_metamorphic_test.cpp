@@ -17,7 +17,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <numeric>
 #include <random>
 #include <string>
@@ -37,6 +36,9 @@ using nk::Vec3;
 using nk::Weighting;
 using nk::reference::all_weightings;
 using nk::reference::D3;
+using nk::reference::first_difference;
+using nk::reference::permute_vertices;
+using nk::reference::random_permutation;
 using nk::reference::weighting_label;
 
 NormalOptions with(Weighting w) {
@@ -59,14 +61,6 @@ double max_component_difference(const std::vector<Vec3>& a, const std::vector<Ve
     m = std::max({m, std::abs(double(a[i].x) - b[i].x), std::abs(double(a[i].y) - b[i].y),
                   std::abs(double(a[i].z) - b[i].z)});
   return m;
-}
-
-// Index of the first element that differs bitwise (size when none).
-std::size_t first_difference(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  if (a.size() != b.size()) return 0;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (std::memcmp(&a[i], &b[i], sizeof(Vec3)) != 0) return i;
-  return a.size();
 }
 
 // A closed, irregular, non-spherical triangle mesh: jittered icosphere(4) with bumps.
@@ -196,21 +190,6 @@ TEST(Metamorphic, TranslationLeavesNormalsUnchanged) {
 }
 
 // ---- renumbering ----------------------------------------------------------------------------------
-
-Mesh permute_vertices(const Mesh& m, const std::vector<std::uint32_t>& new_of_old) {
-  Mesh p = m;
-  for (std::size_t v = 0; v < m.positions.size(); ++v) p.positions[new_of_old[v]] = m.positions[v];
-  for (std::uint32_t& i : p.indices) i = new_of_old[i];
-  return p;
-}
-
-std::vector<std::uint32_t> random_permutation(std::size_t n, std::uint64_t seed) {
-  std::vector<std::uint32_t> p(n);
-  std::iota(p.begin(), p.end(), 0u);
-  std::mt19937_64 random(seed);
-  std::shuffle(p.begin(), p.end(), random);
-  return p;
-}
 
 TEST(Metamorphic, VertexPermutationGivesTheSameNormalsBitwise) {
   // Each vertex still sums the same corners in the same (ascending corner) order.

@@ -22,8 +22,10 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <map>
 #include <numbers>
+#include <numeric>
 #include <random>
 #include <string>
 #include <tuple>
@@ -272,6 +274,30 @@ inline Mesh jitter_on_sphere(const Mesh& mesh, double amount, std::uint64_t seed
     p = to_f(normalized(n + amount * a * t1 + amount * b * t2));
   }
   return m;
+}
+
+// Vertices renumbered by new_of_old[old], faces unchanged.
+inline Mesh permute_vertices(const Mesh& m, const std::vector<std::uint32_t>& new_of_old) {
+  Mesh p = m;
+  for (std::size_t v = 0; v < m.positions.size(); ++v) p.positions[new_of_old[v]] = m.positions[v];
+  for (std::uint32_t& i : p.indices) i = new_of_old[i];
+  return p;
+}
+
+inline std::vector<std::uint32_t> random_permutation(std::size_t n, std::uint64_t seed) {
+  std::vector<std::uint32_t> p(n);
+  std::iota(p.begin(), p.end(), 0u);
+  std::mt19937_64 random(seed);
+  std::shuffle(p.begin(), p.end(), random);
+  return p;
+}
+
+// Index of the first element that differs bitwise (size when none; 0 when the sizes differ).
+inline std::size_t first_difference(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  if (a.size() != b.size()) return 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (std::memcmp(&a[i], &b[i], sizeof(Vec3)) != 0) return i;
+  return a.size();
 }
 
 }  // namespace nk::reference

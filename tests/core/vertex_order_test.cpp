@@ -4,9 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
-#include <numeric>
-#include <random>
 #include <vector>
 
 #include "../../src/core/vertex_order.hpp"
@@ -19,6 +16,9 @@ namespace nk {
 namespace {
 
 using reference::all_weightings;
+using reference::first_difference;
+using reference::permute_vertices;
+using reference::random_permutation;
 using reference::weighting_label;
 
 TEST(FirstUseOrder, NumbersVerticesByFirstUseThenTheUnusedOnes) {
@@ -39,22 +39,6 @@ TEST(FirstUseOrder, EmptyIndicesKeepTheInputOrder) {
   EXPECT_EQ(new_to_old, (std::vector<std::uint32_t>{0, 1, 2}));
 }
 
-// Vertices renumbered by new_of_old[old], faces unchanged.
-Mesh permuted(const Mesh& m, const std::vector<std::uint32_t>& new_of_old) {
-  Mesh p = m;
-  for (std::size_t v = 0; v < m.positions.size(); ++v) p.positions[new_of_old[v]] = m.positions[v];
-  for (std::uint32_t& i : p.indices) i = new_of_old[i];
-  return p;
-}
-
-std::vector<std::uint32_t> random_permutation(std::size_t n, std::uint64_t seed) {
-  std::vector<std::uint32_t> p(n);
-  std::iota(p.begin(), p.end(), 0u);
-  std::mt19937_64 random(seed);
-  std::shuffle(p.begin(), p.end(), random);
-  return p;
-}
-
 // Jittered icosphere(7) (by a fifth of an edge; 327,680 triangles, 163,842 vertices, in first-use order), plus what the
 // fallbacks handle: two unused vertices and a triangle doubled with reversed winding at the end
 // (its three vertices' sums cancel, so they fall back to their largest face).
@@ -73,21 +57,15 @@ const Mesh& ordered_mesh() {
   return m;
 }
 
-std::size_t first_difference(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  if (a.size() != b.size()) return 0;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (std::memcmp(&a[i], &b[i], sizeof(Vec3)) != 0) return i;
-  return a.size();
-}
-
 TEST(VertexOrder, OrderedMeshesAreComputedInPlaceShuffledOnesRenumbered) {
   const Mesh& ordered = ordered_mesh();
   EXPECT_FALSE(detail::visits_vertices_poorly(ordered.view()));
-  const Mesh shuffled = permuted(ordered, random_permutation(ordered.positions.size(), 5));
+  const Mesh shuffled = permute_vertices(ordered, random_permutation(ordered.positions.size(), 5));
   EXPECT_TRUE(detail::visits_vertices_poorly(shuffled.view()));
   // Below 2^16 vertices everything stays in the caches: never renumbered.
   const Mesh small = icosphere(5);  // 10,242 vertices
-  EXPECT_FALSE(detail::visits_vertices_poorly(permuted(small, random_permutation(small.positions.size(), 5)).view()));
+  EXPECT_FALSE(
+      detail::visits_vertices_poorly(permute_vertices(small, random_permutation(small.positions.size(), 5)).view()));
   // Polygon meshes are sampled by their own face offsets.
   Mesh quads;
   const int n = 300;
@@ -101,13 +79,14 @@ TEST(VertexOrder, OrderedMeshesAreComputedInPlaceShuffledOnesRenumbered) {
       quads.face_offsets.push_back(std::uint32_t(quads.indices.size()));
     }
   EXPECT_FALSE(detail::visits_vertices_poorly(quads.view()));
-  EXPECT_TRUE(detail::visits_vertices_poorly(permuted(quads, random_permutation(quads.positions.size(), 9)).view()));
+  EXPECT_TRUE(
+      detail::visits_vertices_poorly(permute_vertices(quads, random_permutation(quads.positions.size(), 9)).view()));
 }
 
 TEST(VertexOrder, RenumberedComputationGivesTheSameBitsAndCounts) {
   const Mesh& ordered = ordered_mesh();
   const std::vector<std::uint32_t> new_of_old = random_permutation(ordered.positions.size(), 5);
-  const Mesh shuffled = permuted(ordered, new_of_old);
+  const Mesh shuffled = permute_vertices(ordered, new_of_old);
   ASSERT_TRUE(detail::visits_vertices_poorly(shuffled.view()));
   for (Weighting w : all_weightings) {
     NormalOptions options;
@@ -139,7 +118,7 @@ TEST(VertexOrder, RenumberedComputationGivesTheSameBitsAndCounts) {
 TEST(VertexOrder, TopologyAndWeldPathsRenumberToo) {
   const Mesh& ordered = ordered_mesh();
   const std::vector<std::uint32_t> new_of_old = random_permutation(ordered.positions.size(), 6);
-  const Mesh shuffled = permuted(ordered, new_of_old);
+  const Mesh shuffled = permute_vertices(ordered, new_of_old);
   const std::vector<Vec3> direct = vertex_normals(ordered.view());
   std::vector<Vec3> mapped(direct.size());
   const Topology topology = Topology::build(shuffled.view());

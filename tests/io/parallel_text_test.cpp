@@ -18,14 +18,22 @@
 namespace nk {
 namespace {
 
-// Every field the OBJ reader fills.
-void expect_same_obj_mesh(const Mesh& a, const Mesh& b) {
+// Every field the OFF reader fills (what the OBJ reader fills too, below).
+void expect_same_off_mesh(const Mesh& a, const Mesh& b) {
   EXPECT_EQ(a.positions, b.positions);
   EXPECT_EQ(a.indices, b.indices);
   EXPECT_EQ(a.face_offsets, b.face_offsets);
-  EXPECT_EQ(a.texcoords, b.texcoords);
-  EXPECT_EQ(a.texcoord_indices, b.texcoord_indices);
   EXPECT_EQ(a.normals, b.normals);
+  EXPECT_EQ(a.texcoords, b.texcoords);
+  EXPECT_EQ(a.comments, b.comments);
+  EXPECT_EQ(a.vertex_properties.size(), b.vertex_properties.size());
+  EXPECT_EQ(a.face_properties.size(), b.face_properties.size());
+}
+
+// Every field the OBJ reader fills.
+void expect_same_obj_mesh(const Mesh& a, const Mesh& b) {
+  expect_same_off_mesh(a, b);
+  EXPECT_EQ(a.texcoord_indices, b.texcoord_indices);
   EXPECT_EQ(a.normal_indices, b.normal_indices);
   EXPECT_EQ(a.face_groups, b.face_groups);
   EXPECT_EQ(a.group_names, b.group_names);
@@ -34,7 +42,6 @@ void expect_same_obj_mesh(const Mesh& a, const Mesh& b) {
   EXPECT_EQ(a.material_names, b.material_names);
   EXPECT_EQ(a.material_libraries, b.material_libraries);
   EXPECT_EQ(a.face_smoothing_groups, b.face_smoothing_groups);
-  EXPECT_EQ(a.comments, b.comments);
   EXPECT_EQ(a.obj_extra_statements, b.obj_extra_statements);
   ASSERT_EQ(a.vertex_properties.size(), b.vertex_properties.size());
   for (std::size_t p = 0; p < a.vertex_properties.size(); ++p)
@@ -199,17 +206,6 @@ std::string off_text(bool normals, bool texcoords, bool quads, bool crlf) {
       out << "3 " << i[0] << ' ' << i[1] << ' ' << i[2] << eol;
   }
   return out.str();
-}
-
-void expect_same_off_mesh(const Mesh& a, const Mesh& b) {
-  EXPECT_EQ(a.positions, b.positions);
-  EXPECT_EQ(a.indices, b.indices);
-  EXPECT_EQ(a.face_offsets, b.face_offsets);
-  EXPECT_EQ(a.normals, b.normals);
-  EXPECT_EQ(a.texcoords, b.texcoords);
-  EXPECT_EQ(a.comments, b.comments);
-  EXPECT_EQ(a.vertex_properties.size(), b.vertex_properties.size());
-  EXPECT_EQ(a.face_properties.size(), b.face_properties.size());
 }
 
 TEST(OffInChunks, EveryLayoutGivesTheSequentialMesh) {

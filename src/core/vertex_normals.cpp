@@ -8,7 +8,6 @@
 // Triangle terms are evaluated 64 faces at a time in SIMD (triangle_batch.hpp) for the
 // weightings where that pays, one face at a time for Area and Uniform.
 #include <cmath>
-#include <memory>
 #include <mutex>
 #include <string>
 
@@ -342,18 +341,16 @@ Diagnostics vertex_normals(const Topology& topology, std::span<const Vec3> posit
   check_output(out.size(), topology.vertex_count(), "vertices");
   const float scale = detail::check_positions(positions);
   const MeshView mesh = topology.view(positions);
-  Diagnostics diagnostics;
-  if (topology.first_use_order().empty()) {
-    const detail::BlockBounds bounds{{topology.block_min_vertex().begin(), topology.block_min_vertex().end()},
-                                     {topology.block_max_vertex().begin(), topology.block_max_vertex().end()}};
-    diagnostics = compute_in_given_order(mesh, bounds, scale, out, options);
-  } else {
-    const detail::BlockBounds bounds{
-        {topology.first_use_block_min_vertex().begin(), topology.first_use_block_min_vertex().end()},
-        {topology.first_use_block_max_vertex().begin(), topology.first_use_block_max_vertex().end()}};
-    diagnostics = compute_renumbered(mesh, topology.first_use_order(), topology.first_use_indices(), bounds, scale,
-                                     out, options);
-  }
+  auto bounds = [](std::span<const std::uint32_t> min, std::span<const std::uint32_t> max) {
+    return detail::BlockBounds{{min.begin(), min.end()}, {max.begin(), max.end()}};
+  };
+  Diagnostics diagnostics =
+      topology.first_use_order().empty()
+          ? compute_in_given_order(mesh, bounds(topology.block_min_vertex(), topology.block_max_vertex()), scale, out,
+                                   options)
+          : compute_renumbered(mesh, topology.first_use_order(), topology.first_use_indices(),
+                               bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex()),
+                               scale, out, options);
   if (topology.welded()) {
     const auto canonical = topology.canonical();
     for (std::size_t v = 0; v < out.size(); ++v) out[v] = out[canonical[v]];

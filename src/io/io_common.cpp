@@ -72,6 +72,12 @@ void Writer::flush() {
   buffer_.clear();
 }
 
+std::size_t parallel_chunks_for(std::size_t bytes) {
+  constexpr std::size_t parallel_bytes = std::size_t(16) << 20;
+  const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  return bytes >= parallel_bytes && threads > 1 ? 8 * threads : 0;
+}
+
 std::vector<std::string_view> cut_at_lines(std::string_view text, std::size_t count) {
   std::vector<std::string_view> pieces;
   for (std::size_t begin = 0, k = 1; begin < text.size(); ++k) {

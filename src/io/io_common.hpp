@@ -87,6 +87,11 @@ class Writer {
   bool failed_ = false;
 };
 
+// How many chunks a text reader should cut `bytes` of input into: 8 per thread for files of
+// 16 MB and more when there is more than one thread, else 0 (read it on one thread: cutting
+// up a smaller file does not pay).
+std::size_t parallel_chunks_for(std::size_t bytes);
+
 // `text` cut into about `count` pieces of similar size, each ending at a line end (the last at
 // the end of `text`), for parsing in parallel. No pieces for empty text.
 std::vector<std::string_view> cut_at_lines(std::string_view text, std::size_t count);

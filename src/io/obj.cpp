@@ -35,7 +35,6 @@
 
 #include <fast_float/fast_float.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "io_common.hpp"
 
@@ -830,9 +829,6 @@ class ObjChunkParser : ObjSyntax {
   ObjChunk::Counts end_;
 };
 
-// Files below this size are read sequentially: cutting them up would not pay.
-constexpr std::size_t parallel_obj_bytes = std::size_t(16) << 20;
-
 std::optional<Mesh> read_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunk_count) {
   if (bytes.substr(0, 3) == "\xEF\xBB\xBF") bytes.remove_prefix(3);  // UTF-8 byte order mark
   std::vector<ObjChunk> chunks;
@@ -1058,9 +1054,8 @@ void write_faces(io::Writer& file, const Mesh& mesh) {
 }  // namespace
 
 Mesh read_obj(std::string_view bytes, const std::string& name) {
-  const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
-  if (bytes.size() >= parallel_obj_bytes && threads > 1)
-    if (std::optional<Mesh> mesh = io::read_obj_in_chunks(bytes, name, 8 * threads)) return std::move(*mesh);
+  if (const std::size_t chunks = io::parallel_chunks_for(bytes.size()))
+    if (std::optional<Mesh> mesh = io::read_obj_in_chunks(bytes, name, chunks)) return std::move(*mesh);
   return ObjReader(bytes, name).read();
 }
 

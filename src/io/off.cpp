@@ -22,7 +22,6 @@
 
 #include <fast_float/fast_float.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "io_common.hpp"
 
@@ -560,15 +559,11 @@ void write_space_number(io::Writer& out, float value) {
   out.number(value);
 }
 
-// Files below this size are read on one thread: cutting them up would not pay.
-constexpr std::size_t parallel_off_bytes = std::size_t(16) << 20;
-
 }  // namespace
 
 Mesh read_off(std::string_view bytes, const std::string& name) {
-  const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
-  if (bytes.size() >= parallel_off_bytes && threads > 1)
-    if (std::optional<Mesh> mesh = io::read_off_in_chunks(bytes, name, 8 * threads)) return std::move(*mesh);
+  if (const std::size_t chunks = io::parallel_chunks_for(bytes.size()))
+    if (std::optional<Mesh> mesh = io::read_off_in_chunks(bytes, name, chunks)) return std::move(*mesh);
   return OffReader(bytes, name).read();
 }
 

@@ -92,8 +92,10 @@ int main(int argc, char** argv) try {
 
 #ifdef NK_BENCH_CORNERS
       // Corner normals at a 30° crease, the common "auto smooth" setting. On a smooth sphere no
-      // edge is sharp, so this measures the fan search and the per-corner output (three normals
-      // per triangle instead of one per vertex: 6x the bytes written). Area weighting only, and
+      // edge is sharp, so this measures the test that finds the vertices which are one fan
+      // (src/core/one_fan_vertices.hpp) and the per-corner output (three normals per triangle
+      // instead of one per vertex: 6x the bytes written). The reused Topology keeps what that test
+      // learns from the indices, so only its first call pays for it. Area weighting only, and
       // only on the meshes that get the full sweep: the weighting's cost is in the rows above,
       // and each call here costs several vertex-normal calls.
       if (full) {

@@ -242,6 +242,13 @@ int main(int argc, char** argv) {
       if (const Row* corner = find_row(main_mesh, "normalkit", "corner_normals, crease 30°", "area", 2))
         target_line("corner normals at 30° within 3× of vertex normals (sharp-features issue)",
              corner->median_ms / area->median_ms, 3, false, "(" + ms(corner->median_ms) + " ÷ " + ms(area->median_ms) + " ms)");
+      // The per-frame case: both over a Topology built once.
+      const Row* reused_area = find_row(main_mesh, "normalkit", "vertex_normals, reused Topology", "area", 2);
+      if (const Row* corner = find_row(main_mesh, "normalkit", "corner_normals, crease 30°, reused Topology", "area", 2);
+          corner && reused_area)
+        target_line("corner normals at 30° within 3× of vertex normals, both over a reused Topology",
+                    corner->median_ms / reused_area->median_ms, 3, false,
+                    "(" + ms(corner->median_ms) + " ÷ " + ms(reused_area->median_ms) + " ms)");
       if (const Row* shuffled = shuffled_area)
         std::printf("| cache-hostile order: state the slowdown | %s (shuffled ÷ ordered, %s ÷ %s ms); `vertex_normals` "
                     "renumbers a copy itself, `--reorder` offered | stated |\n",

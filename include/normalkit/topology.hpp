@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -15,6 +16,8 @@
 #include "normalkit/mesh.hpp"
 
 namespace nk {
+
+struct FanShapeCache;
 
 struct TopologyOptions {
   bool weld = false;  // merge vertices whose positions are identical (nk::weld_vertices, tolerance 0)
@@ -65,6 +68,11 @@ class Topology {
   std::span<const std::uint32_t> first_use_block_min_vertex() const { return first_use_block_min_; }
   std::span<const std::uint32_t> first_use_block_max_vertex() const { return first_use_block_max_; }
 
+  // Per vertex, whether its corners form one manifold fan, and its boundary edges: internal to
+  // corner normals (src/core/one_fan_vertices.hpp). A property of the indices alone, worked out
+  // on the first call and kept (thread-safe; copies of this Topology share it).
+  std::span<const std::uint8_t> fan_shapes() const;
+
  private:
   // Arrays the size of the index buffer: on huge pages (huge_pages.hpp), where building them
   // would otherwise be mostly page faults.
@@ -84,6 +92,7 @@ class Topology {
   Indices first_use_indices_;
   std::vector<std::uint32_t> first_use_block_min_;
   std::vector<std::uint32_t> first_use_block_max_;
+  std::shared_ptr<FanShapeCache> fan_shapes_;
 };
 
 }  // namespace nk

@@ -15,6 +15,7 @@
 #include "fan_terms.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/topology.hpp"
+#include "one_fan_vertices.hpp"
 #include "smooth_fans.hpp"
 
 namespace nk::detail {
@@ -87,11 +88,13 @@ void count_fans(const FanScratch& s, FanCounts& counts) {
   }
 }
 
+}  // namespace
+
 // Both public functions: fans always, normals when `normals` is not empty, fan ids when
 // `fan_of_corner` is not empty.
 CornerDiagnostics corner_pass(const Topology& topology, std::span<const Vec3> positions, Weighting weighting,
                               const CornerOptions& options, std::span<Vec3> normals,
-                              std::span<std::uint32_t> fan_of_corner) {
+                              std::span<std::uint32_t> fan_of_corner, bool shortcut) {
   if (positions.size() != topology.vertex_count())
     throw Error("positions have " + std::to_string(positions.size()) + " entries, but the topology has " +
                 std::to_string(topology.vertex_count()) + " vertices");
@@ -110,9 +113,21 @@ CornerDiagnostics corner_pass(const Topology& topology, std::span<const Vec3> po
     if (!fan_of_corner.empty())
       for (std::size_t i = 0; i < s.size(); ++i) fan_of_corner[s.slots[i].corner] = s.slots[s.root[i]].corner;
   };
-  const FanCounts counts = with_evaluator(mesh, weighting, scale, [&](const auto& evaluate) {
-    return for_each_vertex<FanScratch>(topology, evaluate, rules.crease, per_vertex);
-  });
+  FanCounts counts;
+  if (shortcut && one_fan_shortcut_applies(rules)) {
+    // Most vertices are one fan: they get their vertex normal without grouping
+    // (one_fan_vertices.hpp); the grouping decides the rest.
+    const OneFanResult done = one_fan_shortcut(topology, positions, scale, weighting, rules, normals, fan_of_corner);
+    counts = with_evaluator(mesh, weighting, scale, [&](const auto& evaluate) {
+      return for_vertices<FanScratch>(topology, evaluate, rules.crease, false, done.grouped, per_vertex);
+    });
+    counts.fans += done.fans;
+    counts.edges.boundary += done.boundary_edges;
+  } else {
+    counts = with_evaluator(mesh, weighting, scale, [&](const auto& evaluate) {
+      return for_each_vertex<FanScratch>(topology, evaluate, rules.crease, per_vertex);
+    });
+  }
   CornerDiagnostics diagnostics;
   report(counts, rules, diagnostics);
   diagnostics.welded_vertices = topology.welded_vertices();
@@ -122,6 +137,8 @@ CornerDiagnostics corner_pass(const Topology& topology, std::span<const Vec3> po
                 std::to_string(diagnostics.cancelled_fans) + " fans whose normal sum cancels");
   return diagnostics;
 }
+
+namespace {
 
 template <typename T>
 void check_corner_output(std::span<T> out, std::size_t corners) {
@@ -138,7 +155,7 @@ namespace nk {
 CornerDiagnostics corner_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
                                  const CornerOptions& options) {
   detail::check_corner_output(out, topology.corner_count());
-  return detail::corner_pass(topology, positions, options.weighting, options, out, {});
+  return detail::corner_pass(topology, positions, options.weighting, options, out, {}, true);
 }
 
 CornerDiagnostics corner_normals(const MeshView& mesh, std::span<Vec3> out, const CornerOptions& options) {
@@ -156,7 +173,7 @@ std::vector<Vec3> corner_normals(const MeshView& mesh, const CornerOptions& opti
 CornerDiagnostics corner_fans(const Topology& topology, std::span<const Vec3> positions,
                               std::span<std::uint32_t> fan_of_corner, const CornerOptions& options) {
   detail::check_corner_output(fan_of_corner, topology.corner_count());
-  return detail::corner_pass(topology, positions, Weighting::Uniform, options, {}, fan_of_corner);
+  return detail::corner_pass(topology, positions, Weighting::Uniform, options, {}, fan_of_corner, true);
 }
 
 CornerDiagnostics corner_fans(const MeshView& mesh, std::span<std::uint32_t> fan_of_corner,

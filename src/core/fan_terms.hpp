@@ -138,38 +138,46 @@ void gather_slots(const Topology& topology, const Evaluator& evaluate, std::uint
   }
 }
 
-// Runs per_vertex(v, scratch, counts) for every vertex that has corners, with
-// scratch.slots filled, in parallel for large meshes (one size rule: mesh_scan.hpp). Vertices
-// are independent, so the partition changes nothing. Scratch is FanScratch or derived from it;
-// each thread keeps one, with its face cache, for the whole call.
+// Runs per_vertex(v, scratch, counts) for every vertex in `only` (ascending), or for every
+// vertex when `all` is true, skipping vertices without corners, with scratch.slots filled, in
+// parallel for large meshes (one size rule: mesh_scan.hpp). Vertices are independent, so the
+// partition changes nothing. Scratch is FanScratch or derived from it; each thread keeps one,
+// with its face cache, for the whole call.
 template <typename Scratch, typename Evaluator, typename PerVertex>
-FanCounts for_each_vertex(const Topology& topology, const Evaluator& evaluate, bool want_units,
-                          const PerVertex& per_vertex) {
+FanCounts for_vertices(const Topology& topology, const Evaluator& evaluate, bool want_units, bool all,
+                       std::span<const std::uint32_t> only, const PerVertex& per_vertex) {
   struct Local {
     Scratch scratch;
     FaceCache cache;
   };
   const std::span<const std::uint32_t> offsets = topology.corner_offsets();
   auto run = [&](std::size_t first, std::size_t end, Local& local, FanCounts counts) {
-    for (std::size_t v = first; v < end; ++v) {
+    for (std::size_t i = first; i < end; ++i) {
+      const std::uint32_t v = all ? std::uint32_t(i) : only[i];
       if (offsets[v] == offsets[v + 1]) continue;
-      gather_slots(topology, evaluate, std::uint32_t(v), want_units, local.cache, local.scratch, counts);
-      per_vertex(std::uint32_t(v), local.scratch, counts);
+      gather_slots(topology, evaluate, v, want_units, local.cache, local.scratch, counts);
+      per_vertex(v, local.scratch, counts);
     }
     return counts;
   };
-  const std::size_t vertices = topology.vertex_count();
-  if (topology.face_count() < parallel_face_threshold) {
+  const std::size_t count = all ? topology.vertex_count() : only.size();
+  if (topology.face_count() < parallel_face_threshold || count < 4096) {
     Local local;
-    return run(0, vertices, local, FanCounts{});
+    return run(0, count, local, FanCounts{});
   }
   tbb::enumerable_thread_specific<Local> locals;
   return tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, vertices, 4096), FanCounts{},
+      tbb::blocked_range<std::size_t>(0, count, 4096), FanCounts{},
       [&](const tbb::blocked_range<std::size_t>& range, FanCounts counts) {
         return run(range.begin(), range.end(), locals.local(), counts);
       },
       [](FanCounts a, const FanCounts& b) { return a += b; });
+}
+
+template <typename Scratch, typename Evaluator, typename PerVertex>
+FanCounts for_each_vertex(const Topology& topology, const Evaluator& evaluate, bool want_units,
+                          const PerVertex& per_vertex) {
+  return for_vertices<Scratch>(topology, evaluate, want_units, true, {}, per_vertex);
 }
 
 // Calls body(evaluator) with the evaluator for this mesh and weighting.

@@ -8,6 +8,7 @@
 #include "normalkit/topology.hpp"
 
 #include <limits>
+#include <mutex>
 #include <numeric>
 #include <span>
 
@@ -16,11 +17,18 @@
 #include <string>
 
 #include "mesh_scan.hpp"
+#include "one_fan_vertices.hpp"
 #include "vertex_order.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/weld.hpp"
 
 namespace nk {
+
+struct FanShapeCache {
+  std::once_flag once;
+  std::vector<std::uint8_t> shapes;
+};
+
 namespace {
 
 // Calls visit(corner, vertex) for every corner whose vertex lies in [first, end), in ascending
@@ -72,6 +80,7 @@ Topology Topology::build(const MeshView& input, const TopologyOptions& options) 
     throw Error("mesh has " + std::to_string(input.indices.size()) + " corners; at most 4294967294 are supported");
 
   Topology topology;
+  topology.fan_shapes_ = std::make_shared<FanShapeCache>();
   topology.vertex_count_ = input.vertex_count();
   topology.face_offsets_.assign(input.face_offsets.begin(), input.face_offsets.end());
   topology.indices_.assign(input.indices.begin(), input.indices.end());
@@ -124,6 +133,12 @@ Topology Topology::build(const MeshView& input, const TopologyOptions& options) 
   topology.block_min_ = std::move(bounds.min_vertex);
   topology.block_max_ = std::move(bounds.max_vertex);
   return topology;
+}
+
+std::span<const std::uint8_t> Topology::fan_shapes() const {
+  if (!fan_shapes_) return {};  // a default-constructed (empty) Topology
+  std::call_once(fan_shapes_->once, [&] { fan_shapes_->shapes = detail::fan_shapes(*this); });
+  return fan_shapes_->shapes;
 }
 
 }  // namespace nk

@@ -1,0 +1,232 @@
+// The corner-normal shortcut for vertices that are one smooth fan (one_fan_vertices.hpp).
+#include "one_fan_vertices.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <cmath>
+#include <numbers>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "corner_terms.hpp"
+#include "mesh_scan.hpp"
+#include "normalkit/huge_pages.hpp"
+
+namespace nk::detail {
+namespace {
+
+// Vertices with more corners are grouped (the checks below are quadratic in the corner count).
+constexpr std::size_t max_one_fan_corners = 16;
+constexpr double cone_margin_radians = 1e-3;
+constexpr double max_cone_radians = 80 * std::numbers::pi / 180;
+constexpr double min_crease_radians = 1 * std::numbers::pi / 180;
+
+// Runs body(first, end) over [0, count) in parallel chunks for large meshes, else at once.
+template <typename Body>
+void for_chunks(std::size_t count, std::size_t faces, std::size_t grain, const Body& body) {
+  if (faces < parallel_face_threshold) return body(std::size_t(0), count);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, grain),
+                    [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+}
+
+// The other ends of a corner's two edges: the next and the previous vertex of its face.
+struct Neighbours {
+  std::uint32_t next, previous;
+};
+
+Neighbours neighbours_of(const Topology& topology, std::uint32_t corner) {
+  const std::span<const std::uint32_t> indices = topology.indices();
+  const std::span<const std::uint32_t> offsets = topology.face_offsets();
+  std::size_t begin, size;
+  if (offsets.empty()) {
+    begin = corner / 3 * 3, size = 3;
+  } else {
+    const std::uint32_t f = topology.face_of_corner(corner);
+    begin = offsets[f], size = offsets[f + 1] - offsets[f];
+  }
+  const std::size_t k = corner - begin;
+  return {indices[begin + (k + 1 == size ? 0 : k + 1)], indices[begin + (k == 0 ? size - 1 : k - 1)]};
+}
+
+// One vertex's shape (fan_shapes). Let successor(i) be the slot whose previous vertex is slot
+// i's next one: the face across i's edge (v, next), wound the other way. The vertex is one
+// manifold fan exactly when no edge has two such slots (at most one match each) and a walk
+// along successors from the one slot nobody points to (open fan), or from slot 0 when every
+// slot is pointed to (closed fan), passes every slot once. Then successor is one-to-one, so
+// the next vertices are distinct, and so are the previous ones (two equal ones would give some
+// slot two matches, or be two starts): every edge at v has one face, or two wound oppositely.
+// The matches are vector compares (match_mask, smooth_fans.hpp).
+std::uint8_t shape_of(const Topology& topology, std::uint32_t v) {
+  const std::span<const std::uint32_t> corners = topology.corners_of(v);
+  const std::size_t k = corners.size();
+  if (k == 0) return shape_unused;
+  if (k > max_one_fan_corners) return shape_needs_grouping;
+  alignas(64) std::uint32_t next[max_one_fan_corners], previous[max_one_fan_corners];
+  bool odd = false;
+  for (std::size_t i = 0; i < k; ++i) {
+    const Neighbours n = neighbours_of(topology, corners[i]);
+    odd |= n.next == v || n.previous == v || n.next == n.previous;
+    next[i] = n.next, previous[i] = n.previous;
+  }
+  if (odd) return shape_needs_grouping;
+  const std::size_t padded = (k + 7) / 8 * 8;
+  std::fill(previous + k, previous + padded, FanScratch::no_vertex);
+  std::uint32_t successor[max_one_fan_corners];
+  std::uint32_t pointed_to = 0;
+  bool ambiguous = false;
+  for (std::size_t i = 0; i < k; ++i) {
+    const std::uint32_t arriving = match_mask(previous, padded, next[i]);
+    ambiguous |= std::popcount(arriving) > 1;
+    successor[i] = arriving;
+    pointed_to |= arriving;
+  }
+  const std::uint32_t all = (std::uint32_t(1) << k) - 1;
+  const std::uint32_t starts = all & ~pointed_to;
+  if (ambiguous || std::popcount(starts) > 1) return shape_needs_grouping;
+  const std::uint32_t start_bit = starts != 0 ? starts : 1;
+  std::uint32_t visited = start_bit, at = start_bit;
+  std::uint32_t last = std::uint32_t(std::countr_zero(at));
+  for (std::size_t step = 1; step < k; ++step) {
+    at = successor[last];
+    if (at == 0 || (visited & at) != 0) return shape_needs_grouping;
+    visited |= at;
+    last = std::uint32_t(std::countr_zero(at));
+  }
+  if (starts == 0) return successor[last] == start_bit ? shape_one_fan : shape_needs_grouping;
+  if (successor[last] != 0) return shape_needs_grouping;
+  // Open: the path's two outer edges are the boundary edges.
+  const std::uint32_t first = std::uint32_t(std::countr_zero(start_bit));
+  return std::uint8_t(shape_one_fan + unsigned(v < previous[first]) + unsigned(v < next[last]));
+}
+
+constexpr std::size_t prefetch_distance = 8;  // vertices ahead
+
+void prefetch_faces(const Topology& topology, std::uint32_t v) {
+  const std::uint32_t* indices = topology.indices().data();
+  for (std::uint32_t c : topology.corners_of(v)) __builtin_prefetch(indices + c);
+}
+
+double crease_radians(const SharpRules& rules) {
+  return std::atan2(double(rules.crease_sin), double(rules.crease_cos));
+}
+
+// cos of the cone half-angle of the top of one_fan_vertices.hpp.
+float cone_cos(const SharpRules& rules) {
+  const double cone = rules.crease ? std::min(crease_radians(rules) / 2 - cone_margin_radians, max_cone_radians)
+                                   : max_cone_radians;
+  return float(std::cos(cone));
+}
+
+void mark(std::uint8_t& flag) {
+  std::atomic_ref<std::uint8_t> f(flag);
+  if (f.load(std::memory_order_relaxed) == 0) f.store(1, std::memory_order_relaxed);
+}
+
+// Face f's normal direction N (any length) and whether the face has nonzero area, decided by
+// the same expression as in the grouping (fan_terms.hpp's evaluators: a triangle's
+// |e1 x e2| > 0, a polygon's |Newell| > 0), so the same faces count as degenerate.
+bool face_direction(const MeshView& mesh, std::size_t begin, std::size_t size, float scale, Vec3& direction) {
+  const std::uint32_t* c = mesh.indices.data() + begin;
+  if (size == 3) {
+    const Vec3 p0 = mesh.positions[c[0]];
+    direction = cross((mesh.positions[c[1]] - p0) * scale, (mesh.positions[c[2]] - p0) * scale);
+  } else {
+    direction = newell_vector(size, [&](std::size_t k) { return mesh.positions[c[k]]; }, scale);
+  }
+  return dot(direction, direction) > 0;  // sqrt(x) > 0 exactly when x > 0
+}
+
+// n . u >= cos(c) for n = N / |N|, asked without the square root: N . u >= 0 and
+// (N . u)^2 >= cos(c)^2 |N|^2 (the margin of the cone covers the rounding of either form).
+bool within_cone(const Vec3& direction, float squared_length, const Vec3& axis, float cone_cos2) {
+  const float d = dot(direction, axis);
+  return d > 0 && d * d >= cone_cos2 * squared_length;
+}
+
+// Marks the vertices whose faces do not all share one nonzero smoothing group.
+void mark_group_changes(const Topology& topology, std::span<const std::uint32_t> groups, std::uint8_t* grouped) {
+  const std::uint32_t first = groups.empty() ? 0 : groups[0];
+  if (first != 0 && std::all_of(groups.begin(), groups.end(), [&](std::uint32_t g) { return g == first; })) return;
+  for_chunks(topology.vertex_count(), topology.face_count(), 4096, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) {
+      const std::span<const std::uint32_t> corners = topology.corners_of(std::uint32_t(v));
+      if (corners.empty()) continue;
+      const std::uint32_t g = groups[topology.face_of_corner(corners[0])];
+      bool same = g != 0;
+      for (std::uint32_t c : corners) same &= groups[topology.face_of_corner(c)] == g;
+      if (!same) grouped[v] = 1;
+    }
+  });
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> fan_shapes(const Topology& topology) {
+  std::vector<std::uint8_t> shapes(topology.vertex_count());
+  for_chunks(topology.vertex_count(), topology.face_count(), 4096, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) {
+      // The faces of a vertex lie far apart in the index buffer, so reading their corners is a
+      // cache miss each, and one vertex waits for its own: ask for those of a later vertex now.
+      if (v + prefetch_distance < end) prefetch_faces(topology, std::uint32_t(v + prefetch_distance));
+      shapes[v] = shape_of(topology, std::uint32_t(v));
+    }
+  });
+  return shapes;
+}
+
+bool one_fan_shortcut_applies(const SharpRules& rules) {
+  return !rules.crease || crease_radians(rules) >= min_crease_radians;
+}
+
+OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> positions, float scale,
+                              Weighting weighting, const SharpRules& rules, std::span<Vec3> normals,
+                              std::span<std::uint32_t> fan_of_corner) {
+  const std::size_t vertices = topology.vertex_count(), faces = topology.face_count();
+  const std::span<const std::uint8_t> shapes = topology.fan_shapes();
+  // 1 where the grouping must decide.
+  std::vector<std::uint8_t> grouped(vertices);
+  for (std::size_t v = 0; v < vertices; ++v) grouped[v] = shapes[v] == shape_needs_grouping;
+  for (std::uint64_t key : rules.listed) grouped[key >> 32] = 1, grouped[key & 0xffffffffu] = 1;
+  if (!rules.smoothing_groups.empty()) mark_group_changes(topology, rules.smoothing_groups, grouped.data());
+
+  // The axis of each vertex's cone is its vertex normal, which is also what its corners get.
+  LargeBuffer<Vec3> axis = make_large_buffer<Vec3>(vertices);
+  vertex_normals(topology, positions, std::span<Vec3>(axis.get(), vertices), {.weighting = weighting});
+
+  const MeshView mesh = topology.view(positions);
+  const float cone = cone_cos(rules), cone2 = cone * cone;
+  const std::span<const std::uint8_t> flat = rules.flat_faces;
+  const std::span<const std::uint32_t> offsets = topology.corner_offsets();
+  const std::span<const std::uint32_t> vertex_corners = topology.vertex_corners();
+  for_chunks(faces, faces, 8192, [&](std::size_t first, std::size_t end) {
+    for (std::size_t f = first; f < end; ++f) {
+      const std::size_t begin = mesh.face_begin(f), size = mesh.face_size(f);
+      Vec3 direction;
+      const bool usable = face_direction(mesh, begin, size, scale, direction) && (flat.empty() || flat[f] == 0);
+      const float squared_length = dot(direction, direction);
+      for (std::size_t c = begin; c < begin + size; ++c) {
+        const std::uint32_t v = mesh.indices[c];
+        const Vec3 u = axis[v];
+        if (!normals.empty()) normals[c] = u;
+        if (!fan_of_corner.empty()) fan_of_corner[c] = vertex_corners[offsets[v]];
+        if (!usable || !within_cone(direction, squared_length, u, cone2)) mark(grouped[v]);
+      }
+    }
+  });
+
+  OneFanResult result;
+  for (std::size_t v = 0; v < vertices; ++v) {
+    if (shapes[v] == shape_unused) continue;
+    if (grouped[v] != 0) {
+      result.grouped.push_back(std::uint32_t(v));
+    } else {
+      ++result.fans;
+      result.boundary_edges += shapes[v] - shape_one_fan;
+    }
+  }
+  return result;
+}
+
+}  // namespace nk::detail

@@ -145,6 +145,41 @@ bool within_cone(const Vec3& direction, float squared_length, const Vec3& axis, 
   return d > 0 && d * d >= cone_cos2 * squared_length;
 }
 
+// The pass over the faces: every corner gets its vertex's normal (and first corner), and every
+// vertex with a face outside its cone, degenerate or flat is marked for grouping. Plain
+// pointers, copied out of the spans, so that the compiler need not reload them after each
+// store through another.
+struct FacePass {
+  MeshView mesh;
+  float scale, cone_cos2;
+  const std::uint8_t* flat;  // null: no flat faces
+  const Vec3* axis;
+  const std::uint32_t* corner_offsets;
+  const std::uint32_t* vertex_corners;
+  Vec3* normals;                // null: not wanted
+  std::uint32_t* fan_of_corner;  // null: not wanted
+  std::uint8_t* grouped;
+
+  template <bool Triangles>
+  void run(std::size_t first, std::size_t end) const {
+    const std::uint32_t* indices = mesh.indices.data();
+    for (std::size_t f = first; f < end; ++f) {
+      const std::size_t begin = Triangles ? 3 * f : mesh.face_begin(f);
+      const std::size_t size = Triangles ? 3 : mesh.face_size(f);
+      Vec3 direction;
+      const bool usable = face_direction(mesh, begin, size, scale, direction) && (!flat || flat[f] == 0);
+      const float squared_length = dot(direction, direction);
+      for (std::size_t c = begin; c < begin + size; ++c) {
+        const std::uint32_t v = indices[c];
+        const Vec3 u = axis[v];
+        if (normals) normals[c] = u;
+        if (fan_of_corner) fan_of_corner[c] = vertex_corners[corner_offsets[v]];
+        if (!usable || !within_cone(direction, squared_length, u, cone_cos2)) mark(grouped[v]);
+      }
+    }
+  }
+};
+
 // Marks the vertices whose faces do not all share one nonzero smoothing group.
 void mark_group_changes(const Topology& topology, std::span<const std::uint32_t> groups, std::uint8_t* grouped) {
   const std::uint32_t first = groups.empty() ? 0 : groups[0];
@@ -195,25 +230,19 @@ OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> po
   LargeBuffer<Vec3> axis = make_large_buffer<Vec3>(vertices);
   vertex_normals(topology, positions, std::span<Vec3>(axis.get(), vertices), {.weighting = weighting});
 
-  const MeshView mesh = topology.view(positions);
-  const float cone = cone_cos(rules), cone2 = cone * cone;
-  const std::span<const std::uint8_t> flat = rules.flat_faces;
-  const std::span<const std::uint32_t> offsets = topology.corner_offsets();
-  const std::span<const std::uint32_t> vertex_corners = topology.vertex_corners();
+  const FacePass pass{topology.view(positions),
+                      scale,
+                      cone_cos(rules) * cone_cos(rules),
+                      rules.flat_faces.empty() ? nullptr : rules.flat_faces.data(),
+                      axis.get(),
+                      topology.corner_offsets().data(),
+                      topology.vertex_corners().data(),
+                      normals.empty() ? nullptr : normals.data(),
+                      fan_of_corner.empty() ? nullptr : fan_of_corner.data(),
+                      grouped.data()};
   for_chunks(faces, faces, 8192, [&](std::size_t first, std::size_t end) {
-    for (std::size_t f = first; f < end; ++f) {
-      const std::size_t begin = mesh.face_begin(f), size = mesh.face_size(f);
-      Vec3 direction;
-      const bool usable = face_direction(mesh, begin, size, scale, direction) && (flat.empty() || flat[f] == 0);
-      const float squared_length = dot(direction, direction);
-      for (std::size_t c = begin; c < begin + size; ++c) {
-        const std::uint32_t v = mesh.indices[c];
-        const Vec3 u = axis[v];
-        if (!normals.empty()) normals[c] = u;
-        if (!fan_of_corner.empty()) fan_of_corner[c] = vertex_corners[offsets[v]];
-        if (!usable || !within_cone(direction, squared_length, u, cone2)) mark(grouped[v]);
-      }
-    }
+    if (topology.face_offsets().empty()) pass.run<true>(first, end);
+    else pass.run<false>(first, end);
   });
 
   OneFanResult result;

@@ -41,7 +41,7 @@ Neighbours neighbours_of(const Topology& topology, std::uint32_t corner) {
   const std::span<const std::uint32_t> offsets = topology.face_offsets();
   std::size_t begin, size;
   if (offsets.empty()) {
-    begin = corner / 3 * 3, size = 3;
+    begin = std::size_t(corner / 3) * 3, size = 3;
   } else {
     const std::uint32_t f = topology.face_of_corner(corner);
     begin = offsets[f], size = offsets[f + 1] - offsets[f];
@@ -101,21 +101,14 @@ std::uint8_t shape_of(const Topology& topology, std::uint32_t v) {
   return std::uint8_t(shape_one_fan + unsigned(v < previous[first]) + unsigned(v < next[last]));
 }
 
-constexpr std::size_t prefetch_distance = 8;  // vertices ahead
-
-void prefetch_faces(const Topology& topology, std::uint32_t v) {
-  const std::uint32_t* indices = topology.indices().data();
-  for (std::uint32_t c : topology.corners_of(v)) __builtin_prefetch(indices + c);
-}
-
 double crease_radians(const SharpRules& rules) {
   return std::atan2(double(rules.crease_sin), double(rules.crease_cos));
 }
 
 // cos of the cone half-angle of the top of one_fan_vertices.hpp.
 float cone_cos(const SharpRules& rules) {
-  const double cone = rules.crease ? std::min(crease_radians(rules) / 2 - cone_margin_radians, max_cone_radians)
-                                   : max_cone_radians;
+  const double cone =
+      rules.crease ? std::min(crease_radians(rules) / 2 - cone_margin_radians, max_cone_radians) : max_cone_radians;
   return float(std::cos(cone));
 }
 
@@ -133,7 +126,8 @@ bool face_direction(const MeshView& mesh, std::size_t begin, std::size_t size, f
     const Vec3 p0 = mesh.positions[c[0]];
     direction = cross((mesh.positions[c[1]] - p0) * scale, (mesh.positions[c[2]] - p0) * scale);
   } else {
-    direction = newell_vector(size, [&](std::size_t k) { return mesh.positions[c[k]]; }, scale);
+    direction = newell_vector(
+        size, [&](std::size_t k) { return mesh.positions[c[k]]; }, scale);
   }
   return dot(direction, direction) > 0;  // sqrt(x) > 0 exactly when x > 0
 }
@@ -156,7 +150,7 @@ struct FacePass {
   const Vec3* axis;
   const std::uint32_t* corner_offsets;
   const std::uint32_t* vertex_corners;
-  Vec3* normals;                // null: not wanted
+  Vec3* normals;                 // null: not wanted
   std::uint32_t* fan_of_corner;  // null: not wanted
   std::uint8_t* grouped;
 
@@ -201,12 +195,7 @@ void mark_group_changes(const Topology& topology, std::span<const std::uint32_t>
 std::vector<std::uint8_t> fan_shapes(const Topology& topology) {
   std::vector<std::uint8_t> shapes(topology.vertex_count());
   for_chunks(topology.vertex_count(), topology.face_count(), 4096, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t v = begin; v < end; ++v) {
-      // The faces of a vertex lie far apart in the index buffer, so reading their corners is a
-      // cache miss each, and one vertex waits for its own: ask for those of a later vertex now.
-      if (v + prefetch_distance < end) prefetch_faces(topology, std::uint32_t(v + prefetch_distance));
-      shapes[v] = shape_of(topology, std::uint32_t(v));
-    }
+    for (std::size_t v = begin; v < end; ++v) shapes[v] = shape_of(topology, std::uint32_t(v));
   });
   return shapes;
 }
@@ -241,8 +230,10 @@ OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> po
                       fan_of_corner.empty() ? nullptr : fan_of_corner.data(),
                       grouped.data()};
   for_chunks(faces, faces, 8192, [&](std::size_t first, std::size_t end) {
-    if (topology.face_offsets().empty()) pass.run<true>(first, end);
-    else pass.run<false>(first, end);
+    if (topology.face_offsets().empty())
+      pass.run<true>(first, end);
+    else
+      pass.run<false>(first, end);
   });
 
   OneFanResult result;

@@ -37,7 +37,7 @@ namespace nk::detail {
 
 // fan_shapes() values per vertex.
 inline constexpr std::uint8_t shape_needs_grouping = 0;  // not one manifold fan: group its corners
-inline constexpr std::uint8_t shape_unused = 0xff;        // no corners
+inline constexpr std::uint8_t shape_unused = 0xff;       // no corners
 // Otherwise one manifold fan: shape_one_fan + the number of its boundary edges (v, w) with
 // v < w (each undirected edge is counted by its smaller vertex).
 inline constexpr std::uint8_t shape_one_fan = 1;

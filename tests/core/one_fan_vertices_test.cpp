@@ -4,9 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <filesystem>
 #include <optional>
-#include <cmath>
 #include <random>
 #include <string>
 #include <vector>
@@ -28,7 +28,9 @@ using reference::weighting_label;
 constexpr std::uint8_t grouping = detail::shape_needs_grouping;
 constexpr std::uint8_t unused = detail::shape_unused;
 constexpr std::uint8_t closed = detail::shape_one_fan;
-std::uint8_t open(unsigned counted_boundary_edges) { return std::uint8_t(detail::shape_one_fan + counted_boundary_edges); }
+std::uint8_t open(unsigned counted_boundary_edges) {
+  return std::uint8_t(detail::shape_one_fan + counted_boundary_edges);
+}
 
 Mesh triangles(std::vector<Vec3> positions, std::vector<std::uint32_t> indices) {
   Mesh m;
@@ -53,7 +55,8 @@ TEST(FanShapes, OpenFansCountTheirBoundaryEdgesAtTheSmallerVertex) {
 TEST(FanShapes, ClosedFansOnAClosedMesh) {
   const Mesh sphere = icosphere(2);
   for (std::uint8_t s : shapes_of(sphere)) EXPECT_EQ(s, closed);
-  const Mesh tetrahedron = triangles({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3});
+  const Mesh tetrahedron =
+      triangles({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3});
   EXPECT_EQ(shapes_of(tetrahedron), (std::vector<std::uint8_t>{closed, closed, closed, closed}));
 }
 
@@ -134,10 +137,8 @@ void expect_shortcut_changes_nothing(const Mesh& m, const CornerOptions& options
   const Topology topology = Topology::build(m.view(), {.weld = options.weld});
   const std::size_t corners = m.indices.size();
   std::vector<Vec3> fast(corners), slow(corners);
-  const CornerDiagnostics a =
-      detail::corner_pass(topology, m.positions, options.weighting, options, fast, {}, true);
-  const CornerDiagnostics b =
-      detail::corner_pass(topology, m.positions, options.weighting, options, slow, {}, false);
+  const CornerDiagnostics a = detail::corner_pass(topology, m.positions, options.weighting, options, fast, {}, true);
+  const CornerDiagnostics b = detail::corner_pass(topology, m.positions, options.weighting, options, slow, {}, false);
   expect_same_diagnostics(a, b, what + " normals");
   const std::size_t d = reference::first_difference(fast, slow);
   EXPECT_EQ(d, corners) << what << ": first different corner " << d;
@@ -173,7 +174,8 @@ TEST(OneFanShortcut, ChangesNothingOnGeneratedMeshes) {
   meshes.emplace_back("cube triangles", reference::cube_triangles(split));
   for (const auto& [name, m] : meshes)
     for (std::optional<float> degrees : creases)
-      for (Weighting w : all_weightings) expect_shortcut_changes_nothing(m, crease(degrees, w), label(name, degrees, w));
+      for (Weighting w : all_weightings)
+        expect_shortcut_changes_nothing(m, crease(degrees, w), label(name, degrees, w));
 }
 
 // Degenerate faces (a collapsed triangle in the middle of a sphere), an open sheet folded onto
@@ -228,15 +230,15 @@ TEST(OneFanShortcut, ChangesNothingUnderGroupsFlatFacesAndListedEdges) {
 
 // Every real mesh of the test data, at the thresholds people use, welded and not.
 TEST(OneFanShortcut, ChangesNothingOnRealMeshes) {
-  const char* files[] = {"meshes/fandisk.off",    "meshes/bunny00.off",   "meshes/camel.off",
+  const char* files[] = {"meshes/fandisk.off",      "meshes/bunny00.off",        "meshes/camel.off",
                          "meshes/polygon_mesh.off", "meshes/sphereWithHole.stl", "meshes/Wuson.off",
-                         "meshes/box.obj",        "meshes/cube_usemtl.obj"};
+                         "meshes/box.obj",          "meshes/cube_usemtl.obj"};
   std::size_t tested = 0;
   for (const char* file : files) {
     if (!std::filesystem::exists(test::shared_data(file))) continue;
     const Mesh m = read_mesh(test::shared_data(file));
-    for (std::optional<float> degrees : {std::optional<float>(), std::optional<float>(30.0f),
-                                         std::optional<float>(60.0f)})
+    for (std::optional<float> degrees :
+         {std::optional<float>(), std::optional<float>(30.0f), std::optional<float>(60.0f)})
       for (bool weld : {false, true}) {
         CornerOptions o = crease(degrees, Weighting::Angle);
         o.weld = weld;

@@ -17,7 +17,7 @@
 
 namespace nk {
 
-struct FanShapeCache;
+struct CornerCache;
 
 struct TopologyOptions {
   bool weld = false;  // merge vertices whose positions are identical (nk::weld_vertices, tolerance 0)
@@ -72,6 +72,9 @@ class Topology {
   // corner normals (src/core/one_fan_vertices.hpp). A property of the indices alone, worked out
   // on the first call and kept (thread-safe; copies of this Topology share it).
   std::span<const std::uint8_t> fan_shapes() const;
+  // What corner normals keep between calls: the fan shapes and their scratch (14 bytes per
+  // vertex once used; src/core/corner_cache.hpp). Null only for a default-constructed Topology.
+  CornerCache* corner_cache() const { return corner_cache_.get(); }
 
  private:
   // Arrays the size of the index buffer: on huge pages (huge_pages.hpp), where building them
@@ -92,7 +95,7 @@ class Topology {
   Indices first_use_indices_;
   std::vector<std::uint32_t> first_use_block_min_;
   std::vector<std::uint32_t> first_use_block_max_;
-  std::shared_ptr<FanShapeCache> fan_shapes_;
+  std::shared_ptr<CornerCache> corner_cache_;
 };
 
 }  // namespace nk

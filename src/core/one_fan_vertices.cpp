@@ -5,11 +5,13 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
+#include <mutex>
 #include <numbers>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "corner_cache.hpp"
 #include "corner_terms.hpp"
 #include "mesh_scan.hpp"
 #include "normalkit/huge_pages.hpp"
@@ -208,27 +210,39 @@ OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> po
                               Weighting weighting, const SharpRules& rules, std::span<Vec3> normals,
                               std::span<std::uint32_t> fan_of_corner) {
   const std::size_t vertices = topology.vertex_count(), faces = topology.face_count();
+  if (vertices == 0) return {};
   const std::span<const std::uint8_t> shapes = topology.fan_shapes();
+  // The scratch: the Topology's when no other call holds it.
+  CornerCache* cache = topology.corner_cache();
+  std::unique_lock<std::mutex> lease;
+  if (cache) lease = std::unique_lock<std::mutex>(cache->scratch_mutex, std::try_to_lock);
+  LargeBuffer<Vec3> own_axis;
+  LargeBuffer<std::uint8_t> own_grouped;
+  LargeBuffer<Vec3>& axis_buffer = lease.owns_lock() ? cache->axis : own_axis;
+  LargeBuffer<std::uint8_t>& grouped_buffer = lease.owns_lock() ? cache->grouped : own_grouped;
+  if (!axis_buffer) axis_buffer = make_large_buffer<Vec3>(vertices);
+  if (!grouped_buffer) grouped_buffer = make_large_buffer<std::uint8_t>(vertices);
+  Vec3* const axis = axis_buffer.get();
+  std::uint8_t* const grouped = grouped_buffer.get();
+
   // 1 where the grouping must decide.
-  std::vector<std::uint8_t> grouped(vertices);
   for (std::size_t v = 0; v < vertices; ++v) grouped[v] = shapes[v] == shape_needs_grouping;
   for (std::uint64_t key : rules.listed) grouped[key >> 32] = 1, grouped[key & 0xffffffffu] = 1;
-  if (!rules.smoothing_groups.empty()) mark_group_changes(topology, rules.smoothing_groups, grouped.data());
+  if (!rules.smoothing_groups.empty()) mark_group_changes(topology, rules.smoothing_groups, grouped);
 
   // The axis of each vertex's cone is its vertex normal, which is also what its corners get.
-  LargeBuffer<Vec3> axis = make_large_buffer<Vec3>(vertices);
-  vertex_normals(topology, positions, std::span<Vec3>(axis.get(), vertices), {.weighting = weighting});
+  vertex_normals(topology, positions, std::span<Vec3>(axis, vertices), {.weighting = weighting});
 
   const FacePass pass{topology.view(positions),
                       scale,
                       cone_cos(rules) * cone_cos(rules),
                       rules.flat_faces.empty() ? nullptr : rules.flat_faces.data(),
-                      axis.get(),
+                      axis,
                       topology.corner_offsets().data(),
                       topology.vertex_corners().data(),
                       normals.empty() ? nullptr : normals.data(),
                       fan_of_corner.empty() ? nullptr : fan_of_corner.data(),
-                      grouped.data()};
+                      grouped};
   for_chunks(faces, faces, 8192, [&](std::size_t first, std::size_t end) {
     if (topology.face_offsets().empty())
       pass.run<true>(first, end);

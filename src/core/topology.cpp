@@ -8,7 +8,6 @@
 #include "normalkit/topology.hpp"
 
 #include <limits>
-#include <mutex>
 #include <numeric>
 #include <span>
 
@@ -16,6 +15,7 @@
 #include <tbb/parallel_for.h>
 #include <string>
 
+#include "corner_cache.hpp"
 #include "mesh_scan.hpp"
 #include "one_fan_vertices.hpp"
 #include "vertex_order.hpp"
@@ -23,11 +23,6 @@
 #include "normalkit/weld.hpp"
 
 namespace nk {
-
-struct FanShapeCache {
-  std::once_flag once;
-  std::vector<std::uint8_t> shapes;
-};
 
 namespace {
 
@@ -80,7 +75,7 @@ Topology Topology::build(const MeshView& input, const TopologyOptions& options) 
     throw Error("mesh has " + std::to_string(input.indices.size()) + " corners; at most 4294967294 are supported");
 
   Topology topology;
-  topology.fan_shapes_ = std::make_shared<FanShapeCache>();
+  topology.corner_cache_ = std::make_shared<CornerCache>();
   topology.vertex_count_ = input.vertex_count();
   topology.face_offsets_.assign(input.face_offsets.begin(), input.face_offsets.end());
   topology.indices_.assign(input.indices.begin(), input.indices.end());
@@ -136,9 +131,9 @@ Topology Topology::build(const MeshView& input, const TopologyOptions& options) 
 }
 
 std::span<const std::uint8_t> Topology::fan_shapes() const {
-  if (!fan_shapes_) return {};  // a default-constructed (empty) Topology
-  std::call_once(fan_shapes_->once, [&] { fan_shapes_->shapes = detail::fan_shapes(*this); });
-  return fan_shapes_->shapes;
+  if (!corner_cache_) return {};  // a default-constructed (empty) Topology
+  std::call_once(corner_cache_->shapes_once, [&] { corner_cache_->shapes = detail::fan_shapes(*this); });
+  return corner_cache_->shapes;
 }
 
 }  // namespace nk

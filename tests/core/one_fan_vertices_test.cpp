@@ -9,6 +9,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "../../src/core/one_fan_vertices.hpp"
@@ -226,6 +227,44 @@ TEST(OneFanShortcut, ChangesNothingUnderGroupsFlatFacesAndListedEdges) {
     o.sharp.sharp_non_manifold = false;
     expect_shortcut_changes_nothing(m, o, label("listed edges, non-manifold soft", degrees, o.weighting));
   }
+}
+
+// A Topology keeps the shortcut's scratch between calls: a call must not see what an earlier one
+// with other rules left there, and calls from two threads at once (one of them then allocates
+// its own scratch) must each get the right answer.
+TEST(OneFanShortcut, ReusedAndConcurrentCallsOverOneTopology) {
+  const Mesh m = reference::jitter_on_sphere(icosphere(6), 0.3, 9);  // parallel paths
+  const std::size_t faces = m.indices.size() / 3;
+  std::vector<std::uint8_t> flat(faces);
+  for (std::size_t f = 0; f < faces; f += 7) flat[f] = 1;
+  CornerOptions with_flat = crease(30.0f, Weighting::Area);
+  with_flat.sharp.flat_faces = flat;
+  const CornerOptions plain = crease(30.0f, Weighting::Area);
+  const std::vector<Vec3> expected_flat = corner_normals(m.view(), with_flat);
+  const std::vector<Vec3> expected_plain = corner_normals(m.view(), plain);
+  ASSERT_FALSE(expected_flat == expected_plain);
+
+  const Topology topology = Topology::build(m.view());
+  std::vector<Vec3> out(m.indices.size());
+  for (int round = 0; round < 2; ++round) {
+    corner_normals(topology, m.positions, out, with_flat);
+    EXPECT_TRUE(out == expected_flat) << "round " << round;
+    corner_normals(topology, m.positions, out, plain);
+    EXPECT_TRUE(out == expected_plain) << "round " << round;
+  }
+  bool all_equal[2] = {true, true};
+  auto run = [&](int id) {
+    std::vector<Vec3> mine(m.indices.size());
+    for (int k = 0; k < 8; ++k) {
+      corner_normals(topology, m.positions, mine, id == 0 ? with_flat : plain);
+      all_equal[id] = all_equal[id] && mine == (id == 0 ? expected_flat : expected_plain);
+    }
+  };
+  std::thread a(run, 0), b(run, 1);
+  a.join();
+  b.join();
+  EXPECT_TRUE(all_equal[0]);
+  EXPECT_TRUE(all_equal[1]);
 }
 
 // Every real mesh of the test data, at the thresholds people use, welded and not.

@@ -6,6 +6,7 @@
 // parallel task that owns a range of vertices can skip blocks that never touch it).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -58,6 +59,23 @@ std::size_t vertex_range_count(std::size_t vertex_count, const BlockBounds& boun
 // True when block b touches a vertex in [first, end).
 inline bool block_touches(const BlockBounds& bounds, std::size_t block, std::uint32_t first, std::uint32_t end) {
   return bounds.max_vertex[block] >= first && bounds.min_vertex[block] < end;
+}
+
+// Calls visit(corner, vertex) for every corner whose vertex lies in [first, end), in ascending
+// corner order, skipping blocks that cannot contain one.
+template <typename Visit>
+void for_corners_in_range(const MeshView& mesh, const BlockBounds& bounds, std::uint32_t first,
+                          std::uint32_t end, const Visit& visit) {
+  const std::size_t faces = mesh.face_count();
+  for (std::size_t b = 0; b < bounds.block_count(); ++b) {
+    if (!block_touches(bounds, b, first, end)) continue;
+    const std::size_t begin = mesh.face_begin(b * faces_per_block);
+    const std::size_t stop = mesh.face_begin(std::min(faces, (b + 1) * faces_per_block));
+    for (std::size_t c = begin; c < stop; ++c) {
+      const std::uint32_t v = mesh.indices[c];
+      if (v >= first && v < end) visit(std::uint32_t(c), v);
+    }
+  }
 }
 
 }  // namespace nk::detail

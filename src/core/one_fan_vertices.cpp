@@ -8,8 +8,14 @@
 #include <mutex>
 #include <numbers>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "corner_cache.hpp"
 #include "corner_terms.hpp"
@@ -52,34 +58,39 @@ Neighbours neighbours_of(const Topology& topology, std::uint32_t corner) {
   return {indices[begin + (k + 1 == size ? 0 : k + 1)], indices[begin + (k == 0 ? size - 1 : k - 1)]};
 }
 
-// One vertex's shape (fan_shapes). Let successor(i) be the slot whose previous vertex is slot
-// i's next one: the face across i's edge (v, next), wound the other way. The vertex is one
-// manifold fan exactly when no edge has two such slots (at most one match each) and a walk
-// along successors from the one slot nobody points to (open fan), or from slot 0 when every
-// slot is pointed to (closed fan), passes every slot once. Then successor is one-to-one, so
-// the next vertices are distinct, and so are the previous ones (two equal ones would give some
-// slot two matches, or be two starts): every edge at v has one face, or two wound oppositely.
-// The matches are vector compares (match_mask, smooth_fans.hpp).
-std::uint8_t shape_of(const Topology& topology, std::uint32_t v) {
-  const std::span<const std::uint32_t> corners = topology.corners_of(v);
-  const std::size_t k = corners.size();
+// Bit j set, for j < k <= 16, where values[j] == x. values must be readable up to index 16 (the
+// entries from k on are ignored). One masked vector compare where the build targets AVX-512.
+std::uint32_t matches(const std::uint32_t* values, std::size_t k, std::uint32_t x) {
+  const std::uint32_t lanes = (std::uint32_t(1) << k) - 1;
+#if defined(__AVX512F__)
+  return _mm512_mask_cmpeq_epi32_mask(__mmask16(lanes), _mm512_loadu_si512(values), _mm512_set1_epi32(int(x)));
+#else
+  std::uint32_t mask = 0;
+  for (std::size_t j = 0; j < k; ++j) mask |= std::uint32_t(values[j] == x) << j;
+  return mask & lanes;
+#endif
+}
+
+// One vertex's shape (fan_shapes) from the next and previous vertices of its k corners (in any
+// order; both arrays readable up to index 16). Let successor(i) be the slot whose previous
+// vertex is slot i's next one: the face across i's edge (v, next), wound the other way. The
+// vertex is one manifold fan exactly when no edge has two such slots (at most one match each)
+// and a walk along successors from the one slot nobody points to (open fan), or from slot 0
+// when every slot is pointed to (closed fan), passes every slot once. Then successor is
+// one-to-one, so the next vertices are distinct, and so are the previous ones (two equal ones
+// would give some slot two matches, or be two starts): every edge at v has one face, or two
+// wound oppositely.
+std::uint8_t shape_from(std::uint32_t v, const std::uint32_t* next, const std::uint32_t* previous, std::size_t k) {
   if (k == 0) return shape_unused;
   if (k > max_one_fan_corners) return shape_needs_grouping;
-  alignas(64) std::uint32_t next[max_one_fan_corners], previous[max_one_fan_corners];
   bool odd = false;
-  for (std::size_t i = 0; i < k; ++i) {
-    const Neighbours n = neighbours_of(topology, corners[i]);
-    odd |= n.next == v || n.previous == v || n.next == n.previous;
-    next[i] = n.next, previous[i] = n.previous;
-  }
+  for (std::size_t i = 0; i < k; ++i) odd |= next[i] == v || previous[i] == v || next[i] == previous[i];
   if (odd) return shape_needs_grouping;
-  const std::size_t padded = (k + 7) / 8 * 8;
-  std::fill(previous + k, previous + padded, FanScratch::no_vertex);
   std::uint32_t successor[max_one_fan_corners];
   std::uint32_t pointed_to = 0;
   bool ambiguous = false;
   for (std::size_t i = 0; i < k; ++i) {
-    const std::uint32_t arriving = match_mask(previous, padded, next[i]);
+    const std::uint32_t arriving = matches(previous, k, next[i]);
     ambiguous |= std::popcount(arriving) > 1;
     successor[i] = arriving;
     pointed_to |= arriving;
@@ -101,6 +112,58 @@ std::uint8_t shape_of(const Topology& topology, std::uint32_t v) {
   // Open: the path's two outer edges are the boundary edges.
   const std::uint32_t first = std::uint32_t(std::countr_zero(start_bit));
   return std::uint8_t(shape_one_fan + unsigned(v < previous[first]) + unsigned(v < next[last]));
+}
+
+// The shape of v from its corners in the Topology: one random read of the index buffer per
+// corner (polygon meshes and meshes in cache-hostile order; fan_shapes stages triangle meshes).
+std::uint8_t shape_of(const Topology& topology, std::uint32_t v) {
+  const std::span<const std::uint32_t> corners = topology.corners_of(v);
+  if (corners.size() > max_one_fan_corners) return shape_needs_grouping;
+  std::uint32_t next[max_one_fan_corners] = {}, previous[max_one_fan_corners] = {};
+  for (std::size_t i = 0; i < corners.size(); ++i) {
+    const Neighbours n = neighbours_of(topology, corners[i]);
+    next[i] = n.next, previous[i] = n.previous;
+  }
+  return shape_from(v, next, previous, corners.size());
+}
+
+// Corners per staged vertex range: 32 MB of neighbours at most, whatever the thread count.
+// On huge pages and uninitialised: faulting in and zeroing 4 KiB pages would cost more than the
+// staging saves.
+struct StagedList {
+  LargeBuffer<std::uint32_t> data;
+  std::size_t capacity = 0;
+  void reserve(std::size_t n) {
+    if (n > capacity) data = make_large_buffer<std::uint32_t>(n), capacity = n;
+  }
+};
+constexpr std::size_t max_staged_corners = std::size_t(1) << 22;
+
+// The shapes of the vertices in [first, end) of a triangle mesh. Reading each vertex's corners
+// through the adjacency is a random read of the index buffer per corner; instead the faces that
+// touch the range are scanned in order (the block bounds skip the others) and each corner's
+// neighbours are written to its place in the range's corner lists, which are then read in order.
+void stage_range_shapes(const Topology& topology, const BlockBounds& bounds, std::uint32_t first, std::uint32_t end,
+                        StagedList& next, StagedList& previous, std::uint8_t* shapes) {
+  const std::uint32_t* offsets = topology.corner_offsets().data();
+  const std::uint32_t base = offsets[first];
+  const std::size_t count = offsets[end] - base;
+  next.reserve(count + max_one_fan_corners), previous.reserve(count + max_one_fan_corners);  // + readable padding
+  std::fill_n(next.data.get() + count, max_one_fan_corners, 0u);
+  std::fill_n(previous.data.get() + count, max_one_fan_corners, 0u);
+  std::vector<std::uint32_t> cursor(offsets + first, offsets + end);
+  const std::uint32_t* indices = topology.indices().data();
+  const MeshView mesh{{}, topology.indices(), {}};
+  for_corners_in_range(mesh, bounds, first, end, [&](std::uint32_t c, std::uint32_t v) {
+    const std::uint32_t k = c % 3, face = c - k;
+    const std::uint32_t at = cursor[v - first]++ - base;
+    next.data[at] = indices[face + (k == 2 ? 0 : k + 1)];
+    previous.data[at] = indices[face + (k == 0 ? 2 : k - 1)];
+  });
+  for (std::uint32_t v = first; v < end; ++v) {
+    const std::uint32_t at = offsets[v] - base;
+    shapes[v] = shape_from(v, next.data.get() + at, previous.data.get() + at, offsets[v + 1] - offsets[v]);
+  }
 }
 
 double crease_radians(const SharpRules& rules) {
@@ -195,10 +258,31 @@ void mark_group_changes(const Topology& topology, std::span<const std::uint32_t>
 }  // namespace
 
 std::vector<std::uint8_t> fan_shapes(const Topology& topology) {
-  std::vector<std::uint8_t> shapes(topology.vertex_count());
-  for_chunks(topology.vertex_count(), topology.face_count(), 4096, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t v = begin; v < end; ++v) shapes[v] = shape_of(topology, std::uint32_t(v));
-  });
+  const std::size_t vertices = topology.vertex_count(), faces = topology.face_count();
+  std::vector<std::uint8_t> shapes(vertices);
+  if (!topology.face_offsets().empty() || !topology.first_use_order().empty() || faces < parallel_face_threshold) {
+    for_chunks(vertices, faces, 4096, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t v = begin; v < end; ++v) shapes[v] = shape_of(topology, std::uint32_t(v));
+    });
+    return shapes;
+  }
+  const BlockBounds bounds{{topology.block_min_vertex().begin(), topology.block_min_vertex().end()},
+                           {topology.block_max_vertex().begin(), topology.block_max_vertex().end()}};
+  const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const std::size_t ranges = std::max(vertex_range_count(vertices, bounds, threads),
+                                      (topology.corner_count() + max_staged_corners - 1) / max_staged_corners);
+  struct Staging {
+    StagedList next, previous;  // reused by a thread from range to range
+  };
+  tbb::enumerable_thread_specific<Staging> staging;
+  tbb::parallel_for(
+      std::size_t(0), ranges,
+      [&](std::size_t r) {
+        Staging& s = staging.local();
+        stage_range_shapes(topology, bounds, std::uint32_t(vertices * r / ranges),
+                           std::uint32_t(vertices * (r + 1) / ranges), s.next, s.previous, shapes.data());
+      },
+      tbb::simple_partitioner());
   return shapes;
 }
 

@@ -26,23 +26,6 @@ namespace nk {
 
 namespace {
 
-// Calls visit(corner, vertex) for every corner whose vertex lies in [first, end), in ascending
-// corner order, skipping blocks that cannot contain one.
-template <typename Visit>
-void for_corners_in_range(const MeshView& mesh, const detail::BlockBounds& bounds, std::uint32_t first,
-                          std::uint32_t end, const Visit& visit) {
-  const std::size_t faces = mesh.face_count();
-  for (std::size_t b = 0; b < bounds.block_count(); ++b) {
-    if (!detail::block_touches(bounds, b, first, end)) continue;
-    const std::size_t begin = mesh.face_begin(b * detail::faces_per_block);
-    const std::size_t stop = mesh.face_begin(std::min(faces, (b + 1) * detail::faces_per_block));
-    for (std::size_t c = begin; c < stop; ++c) {
-      const std::uint32_t v = mesh.indices[c];
-      if (v >= first && v < end) visit(std::uint32_t(c), v);
-    }
-  }
-}
-
 // The vertex -> corner lists (CSR) of a valid mesh: a counting pass, offsets, a fill pass. Both
 // passes use the normal kernels' vertex-range partition, so each list comes out ascending and
 // the arrays are the same for any thread count.
@@ -52,7 +35,7 @@ void build_lists(const MeshView& mesh, const detail::BlockBounds& bounds, Array&
   corner_offsets.assign(vertices + 1, 0);
   std::uint32_t* offsets = corner_offsets.data();
   detail::for_vertex_ranges(vertices, mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
-    for_corners_in_range(mesh, bounds, first, end, [&](std::uint32_t, std::uint32_t v) { ++offsets[v + 1]; });
+    detail::for_corners_in_range(mesh, bounds, first, end, [&](std::uint32_t, std::uint32_t v) { ++offsets[v + 1]; });
   });
   std::partial_sum(corner_offsets.begin(), corner_offsets.end(), corner_offsets.begin());
   vertex_corners.resize(mesh.indices.size());
@@ -60,7 +43,7 @@ void build_lists(const MeshView& mesh, const detail::BlockBounds& bounds, Array&
   detail::for_vertex_ranges(vertices, mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
     // Each task advances its own vertices' cursors: copy of the offsets for its range.
     std::vector<std::uint32_t> cursor(offsets + first, offsets + end);
-    for_corners_in_range(mesh, bounds, first, end,
+    detail::for_corners_in_range(mesh, bounds, first, end,
                          [&](std::uint32_t c, std::uint32_t v) { corners[cursor[v - first]++] = c; });
   });
 }

@@ -115,6 +115,78 @@ TEST(FanShapes, PolygonFaces) {
   for (std::uint8_t s : shapes_of(reference::cube_quads())) EXPECT_EQ(s, closed);
 }
 
+// The shape of vertex v worked out plainly from its corners' (next, previous) pairs, with
+// counts instead of the successor masks: the oracle for fan_shapes on large meshes.
+std::uint8_t reference_shape(std::uint32_t v, const std::vector<std::array<std::uint32_t, 2>>& around) {
+  const std::size_t k = around.size();
+  if (k == 0) return unused;
+  if (k > 16) return grouping;
+  for (const auto& [next, previous] : around)
+    if (next == v || previous == v || next == previous) return grouping;
+  for (const auto& [next, previous] : around) {
+    std::size_t out = 0, in = 0;
+    for (const auto& [n, p] : around) out += n == next, in += p == previous;
+    if (out != 1 || in != 1) return grouping;
+  }
+  auto successor = [&](std::size_t i) -> std::size_t {
+    for (std::size_t j = 0; j < k; ++j)
+      if (around[j][1] == around[i][0]) return j;
+    return k;
+  };
+  std::vector<bool> reached(k);
+  for (std::size_t i = 0; i < k; ++i)
+    if (successor(i) < k) reached[successor(i)] = true;
+  std::vector<std::size_t> starts;
+  for (std::size_t j = 0; j < k; ++j)
+    if (!reached[j]) starts.push_back(j);
+  if (starts.size() > 1) return grouping;
+  const std::size_t start = starts.empty() ? 0 : starts[0];
+  std::size_t at = start, steps = 1;
+  while (successor(at) < k && successor(at) != start && steps <= k) at = successor(at), ++steps;
+  if (steps != k) return grouping;
+  if (starts.empty()) return closed;
+  return open(unsigned(v < around[start][1]) + unsigned(v < around[at][0]));
+}
+
+// A sphere large enough for the parallel, staged path, with holes (open fans, and vertices
+// with two), flipped faces (inconsistent winding), doubled faces (non-manifold edges) and
+// bowties (triangles hung on a single vertex): every vertex's shape as the oracle says.
+TEST(FanShapes, LargeMeshWithDefectsMatchesAPlainCount) {
+  const Mesh sphere = icosphere(6);
+  Mesh m;
+  m.positions = sphere.positions;
+  const std::size_t faces = sphere.indices.size() / 3;
+  for (std::size_t f = 0; f < faces; ++f) {
+    const std::uint32_t* c = sphere.indices.data() + 3 * f;
+    if (f % 97 == 0) continue;  // a hole
+    if (f % 89 == 0)
+      m.indices.insert(m.indices.end(), {c[0], c[2], c[1]});
+    else
+      m.indices.insert(m.indices.end(), {c[0], c[1], c[2]});
+    if (f % 101 == 0) m.indices.insert(m.indices.end(), {c[0], c[1], c[2]});
+    if (f % 211 == 0) {  // a bowtie at c[0]: a triangle of two new vertices
+      const auto a = std::uint32_t(m.positions.size());
+      const Vec3 p = sphere.positions[c[1]], q = sphere.positions[c[2]];
+      m.positions.push_back({1.5f * p.x, 1.5f * p.y, 1.5f * p.z});
+      m.positions.push_back({1.5f * q.x, 1.5f * q.y, 1.5f * q.z});
+      m.indices.insert(m.indices.end(), {c[0], a, a + 1});
+    }
+  }
+  ASSERT_GE(m.indices.size() / 3, 16384u);  // the staged path
+  std::vector<std::vector<std::array<std::uint32_t, 2>>> around(m.positions.size());
+  for (std::size_t f = 0; f < m.indices.size() / 3; ++f)
+    for (std::size_t k = 0; k < 3; ++k)
+      around[m.indices[3 * f + k]].push_back({m.indices[3 * f + (k + 1) % 3], m.indices[3 * f + (k + 2) % 3]});
+  const std::vector<std::uint8_t> shapes = shapes_of(m);
+  std::size_t counts[5] = {};
+  for (std::uint32_t v = 0; v < m.positions.size(); ++v) {
+    const std::uint8_t expected = reference_shape(v, around[v]);
+    ASSERT_EQ(int(shapes[v]), int(expected)) << "vertex " << v;
+    ++counts[expected == unused ? 4 : expected];
+  }
+  for (std::size_t c = 0; c < 4; ++c) EXPECT_GT(counts[c], 0u) << "no vertex of shape " << c;
+}
+
 // ---- The shortcut changes nothing ---------------------------------------------------------
 
 void expect_same_diagnostics(const CornerDiagnostics& a, const CornerDiagnostics& b, const std::string& what) {

@@ -221,19 +221,22 @@ struct FacePass {
 
   template <bool Triangles>
   void run(std::size_t first, std::size_t end) const {
-    const std::uint32_t* indices = mesh.indices.data();
+    // A copy on the stack, whose address does not escape: stores through `normals` cannot alias
+    // it, so its pointers stay in registers instead of being reloaded after every store.
+    const FacePass p = *this;
+    const std::uint32_t* const indices = p.mesh.indices.data();
     for (std::size_t f = first; f < end; ++f) {
-      const std::size_t begin = Triangles ? 3 * f : mesh.face_begin(f);
-      const std::size_t size = Triangles ? 3 : mesh.face_size(f);
+      const std::size_t begin = Triangles ? 3 * f : p.mesh.face_begin(f);
+      const std::size_t size = Triangles ? 3 : p.mesh.face_size(f);
       Vec3 direction;
-      const bool usable = face_direction(mesh, begin, size, scale, direction) && (!flat || flat[f] == 0);
+      const bool usable = face_direction(p.mesh, begin, size, p.scale, direction) && (!p.flat || p.flat[f] == 0);
       const float squared_length = dot(direction, direction);
       for (std::size_t c = begin; c < begin + size; ++c) {
         const std::uint32_t v = indices[c];
-        const Vec3 u = axis[v];
-        if (normals) normals[c] = u;
-        if (fan_of_corner) fan_of_corner[c] = vertex_corners[corner_offsets[v]];
-        if (!usable || !within_cone(direction, squared_length, u, cone_cos2)) mark(grouped[v]);
+        const Vec3 u = p.axis[v];
+        if (p.normals) p.normals[c] = u;
+        if (p.fan_of_corner) p.fan_of_corner[c] = p.vertex_corners[p.corner_offsets[v]];
+        if (!usable || !within_cone(direction, squared_length, u, p.cone_cos2)) mark(p.grouped[v]);
       }
     }
   }

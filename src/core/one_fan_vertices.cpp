@@ -128,12 +128,15 @@ std::uint8_t shape_of(const Topology& topology, std::uint32_t v) {
 }
 
 // Corners per staged vertex range: 32 MB of neighbours at most, whatever the thread count.
-// On huge pages and uninitialised: faulting in and zeroing 4 KiB pages would cost more than the
-// staging saves.
+// Staging arrays are uninitialised and never smaller than huge_pages.hpp's threshold, so they
+// are always on huge pages: faulting in 4 KiB pages (about 11 us each on the VMs measured) cost
+// more than the staging saves, and glibc returns freed blocks of a few MB to the system, so
+// each call would fault them in again.
 struct StagedList {
   LargeBuffer<std::uint32_t> data;
   std::size_t capacity = 0;
   void reserve(std::size_t n) {
+    n = std::max(n, large_allocation_bytes / sizeof(std::uint32_t));
     if (n > capacity) data = make_large_buffer<std::uint32_t>(n), capacity = n;
   }
 };
@@ -144,19 +147,20 @@ constexpr std::size_t max_staged_corners = std::size_t(1) << 22;
 // touch the range are scanned in order (the block bounds skip the others) and each corner's
 // neighbours are written to its place in the range's corner lists, which are then read in order.
 void stage_range_shapes(const Topology& topology, const BlockBounds& bounds, std::uint32_t first, std::uint32_t end,
-                        StagedList& next, StagedList& previous, std::uint8_t* shapes) {
+                        StagedList& next, StagedList& previous, StagedList& cursor, std::uint8_t* shapes) {
   const std::uint32_t* offsets = topology.corner_offsets().data();
   const std::uint32_t base = offsets[first];
   const std::size_t count = offsets[end] - base;
   next.reserve(count + max_one_fan_corners), previous.reserve(count + max_one_fan_corners);  // + readable padding
   std::fill_n(next.data.get() + count, max_one_fan_corners, 0u);
   std::fill_n(previous.data.get() + count, max_one_fan_corners, 0u);
-  std::vector<std::uint32_t> cursor(offsets + first, offsets + end);
+  cursor.reserve(end - first);
+  std::copy(offsets + first, offsets + end, cursor.data.get());
   const std::uint32_t* indices = topology.indices().data();
   const MeshView mesh{{}, topology.indices(), {}};
   for_corners_in_range(mesh, bounds, first, end, [&](std::uint32_t c, std::uint32_t v) {
     const std::uint32_t k = c % 3, face = c - k;
-    const std::uint32_t at = cursor[v - first]++ - base;
+    const std::uint32_t at = cursor.data[v - first]++ - base;
     next.data[at] = indices[face + (k == 2 ? 0 : k + 1)];
     previous.data[at] = indices[face + (k == 0 ? 2 : k - 1)];
   });
@@ -260,10 +264,11 @@ void mark_group_changes(const Topology& topology, std::span<const std::uint32_t>
 
 }  // namespace
 
-std::vector<std::uint8_t> fan_shapes(const Topology& topology) {
+std::vector<std::uint8_t> fan_shapes(const Topology& topology, std::size_t min_staged_corners) {
   const std::size_t vertices = topology.vertex_count(), faces = topology.face_count();
   std::vector<std::uint8_t> shapes(vertices);
-  if (!topology.face_offsets().empty() || !topology.first_use_order().empty() || faces < parallel_face_threshold) {
+  if (!topology.face_offsets().empty() || !topology.first_use_order().empty() ||
+      topology.corner_count() < min_staged_corners) {
     for_chunks(vertices, faces, 4096, [&](std::size_t begin, std::size_t end) {
       for (std::size_t v = begin; v < end; ++v) shapes[v] = shape_of(topology, std::uint32_t(v));
     });
@@ -275,7 +280,7 @@ std::vector<std::uint8_t> fan_shapes(const Topology& topology) {
   const std::size_t ranges = std::max(vertex_range_count(vertices, bounds, threads),
                                       (topology.corner_count() + max_staged_corners - 1) / max_staged_corners);
   struct Staging {
-    StagedList next, previous;  // reused by a thread from range to range
+    StagedList next, previous, cursor;  // reused by a thread from range to range
   };
   tbb::enumerable_thread_specific<Staging> staging;
   tbb::parallel_for(
@@ -283,7 +288,7 @@ std::vector<std::uint8_t> fan_shapes(const Topology& topology) {
       [&](std::size_t r) {
         Staging& s = staging.local();
         stage_range_shapes(topology, bounds, std::uint32_t(vertices * r / ranges),
-                           std::uint32_t(vertices * (r + 1) / ranges), s.next, s.previous, shapes.data());
+                           std::uint32_t(vertices * (r + 1) / ranges), s.next, s.previous, s.cursor, shapes.data());
       },
       tbb::simple_partitioner());
   return shapes;

@@ -45,7 +45,14 @@ inline constexpr std::uint8_t shape_one_fan = 1;
 // Per vertex of the topology, from its indices alone: whether its corners form one fan of
 // faces joined across edges that each have exactly two faces, traversed in opposite
 // directions, with no face visiting the vertex twice (and at most 16 corners).
-std::vector<std::uint8_t> fan_shapes(const Topology& topology);
+// Triangle meshes with at least `min_staged_corners` corners (in a cache-friendly vertex order)
+// stage their corners' neighbours first (one_fan_vertices.cpp); smaller meshes read them through
+// the adjacency: their index buffer stays in the caches, and the staging's fresh memory costs
+// more than it saves (measured on the 1.3 M sphere: 21 ms read directly, 36 ms staged, two
+// threads). The parameter is for tests, which check both ways.
+inline constexpr std::size_t default_min_staged_corners = std::size_t(1) << 23;
+std::vector<std::uint8_t> fan_shapes(const Topology& topology,
+                                     std::size_t min_staged_corners = default_min_staged_corners);
 
 // What the shortcut did, for corner_pass.
 struct OneFanResult {

@@ -172,16 +172,20 @@ TEST(FanShapes, LargeMeshWithDefectsMatchesAPlainCount) {
       m.indices.insert(m.indices.end(), {c[0], a, a + 1});
     }
   }
-  ASSERT_GE(m.indices.size() / 3, 16384u);  // the staged path
+  ASSERT_GE(m.indices.size() / 3, 16384u);  // the parallel paths
   std::vector<std::vector<std::array<std::uint32_t, 2>>> around(m.positions.size());
   for (std::size_t f = 0; f < m.indices.size() / 3; ++f)
     for (std::size_t k = 0; k < 3; ++k)
       around[m.indices[3 * f + k]].push_back({m.indices[3 * f + (k + 1) % 3], m.indices[3 * f + (k + 2) % 3]});
-  const std::vector<std::uint8_t> shapes = shapes_of(m);
+  const Topology topology = Topology::build(m.view());
+  // Read through the adjacency, and staged (what meshes above 2^23 corners do).
+  const std::vector<std::uint8_t> direct = detail::fan_shapes(topology, std::size_t(-1));
+  const std::vector<std::uint8_t> staged = detail::fan_shapes(topology, 0);
   std::size_t counts[5] = {};
   for (std::uint32_t v = 0; v < m.positions.size(); ++v) {
     const std::uint8_t expected = reference_shape(v, around[v]);
-    ASSERT_EQ(int(shapes[v]), int(expected)) << "vertex " << v;
+    ASSERT_EQ(int(direct[v]), int(expected)) << "vertex " << v;
+    ASSERT_EQ(int(staged[v]), int(expected)) << "vertex " << v << ", staged";
     ++counts[expected == unused ? 4 : expected];
   }
   for (std::size_t c = 0; c < 4; ++c) EXPECT_GT(counts[c], 0u) << "no vertex of shape " << c;

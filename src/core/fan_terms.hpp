@@ -21,6 +21,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include "corner_terms.hpp"
+#include "face_corners.hpp"
 #include "mesh_scan.hpp"
 #include "normalkit/topology.hpp"
 #include "smooth_fans.hpp"
@@ -117,8 +118,8 @@ void gather_slots(const Topology& topology, const Evaluator& evaluate, std::uint
     slot.face = topology.face_of_corner(slot.corner);
     const std::size_t begin = evaluate.face_begin(slot.face), size = evaluate.face_size(slot.face);
     const std::size_t k = slot.corner - begin;
-    scratch.next[i] = indices[begin + (k + 1 == size ? 0 : k + 1)];
-    scratch.previous[i] = indices[begin + (k == 0 ? size - 1 : k - 1)];
+    const CornerNeighbours around = corner_neighbours(indices.data() + begin, size, k);
+    scratch.next[i] = around.next, scratch.previous[i] = around.previous;
     if (size <= FaceCache::max_corners) {
       FaceCache::Entry& entry = cache.entries[slot.face & (FaceCache::capacity - 1)];
       if (entry.face != slot.face) fill_entry(evaluate, slot.face, entry);

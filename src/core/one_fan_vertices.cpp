@@ -19,6 +19,7 @@
 
 #include "corner_cache.hpp"
 #include "corner_terms.hpp"
+#include "face_corners.hpp"
 #include "mesh_scan.hpp"
 #include "normalkit/huge_pages.hpp"
 
@@ -39,12 +40,8 @@ void for_chunks(std::size_t count, std::size_t faces, std::size_t grain, const B
                     [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
 }
 
-// The other ends of a corner's two edges: the next and the previous vertex of its face.
-struct Neighbours {
-  std::uint32_t next, previous;
-};
-
-Neighbours neighbours_of(const Topology& topology, std::uint32_t corner) {
+// The neighbours of a corner of the Topology, in its face.
+CornerNeighbours neighbours_of(const Topology& topology, std::uint32_t corner) {
   const std::span<const std::uint32_t> indices = topology.indices();
   const std::span<const std::uint32_t> offsets = topology.face_offsets();
   std::size_t begin, size;
@@ -54,8 +51,7 @@ Neighbours neighbours_of(const Topology& topology, std::uint32_t corner) {
     const std::uint32_t f = topology.face_of_corner(corner);
     begin = offsets[f], size = offsets[f + 1] - offsets[f];
   }
-  const std::size_t k = corner - begin;
-  return {indices[begin + (k + 1 == size ? 0 : k + 1)], indices[begin + (k == 0 ? size - 1 : k - 1)]};
+  return corner_neighbours(indices.data() + begin, size, corner - begin);
 }
 
 // Bit j set, for j < k <= 16, where values[j] == x. values must be readable up to index 16 (the
@@ -121,7 +117,7 @@ std::uint8_t shape_of(const Topology& topology, std::uint32_t v) {
   if (corners.size() > max_one_fan_corners) return shape_needs_grouping;
   std::uint32_t next[max_one_fan_corners] = {}, previous[max_one_fan_corners] = {};
   for (std::size_t i = 0; i < corners.size(); ++i) {
-    const Neighbours n = neighbours_of(topology, corners[i]);
+    const CornerNeighbours n = neighbours_of(topology, corners[i]);
     next[i] = n.next, previous[i] = n.previous;
   }
   return shape_from(v, next, previous, corners.size());
@@ -159,10 +155,10 @@ void stage_range_shapes(const Topology& topology, const BlockBounds& bounds, std
   const std::uint32_t* indices = topology.indices().data();
   const MeshView mesh{{}, topology.indices(), {}};
   for_corners_in_range(mesh, bounds, first, end, [&](std::uint32_t c, std::uint32_t v) {
-    const std::uint32_t k = c % 3, face = c - k;
+    const std::uint32_t k = c % 3;
+    const CornerNeighbours n = corner_neighbours(indices + (c - k), 3, k);
     const std::uint32_t at = cursor.data[v - first]++ - base;
-    next.data[at] = indices[face + (k == 2 ? 0 : k + 1)];
-    previous.data[at] = indices[face + (k == 0 ? 2 : k - 1)];
+    next.data[at] = n.next, previous.data[at] = n.previous;
   });
   for (std::uint32_t v = first; v < end; ++v) {
     const std::uint32_t at = offsets[v] - base;

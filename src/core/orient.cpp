@@ -24,6 +24,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "face_corners.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/topology.hpp"
 
@@ -69,8 +70,7 @@ void classify_vertex_range(const MeshView& mesh, const Topology& topology, std::
     for (const std::uint32_t c : topology.corners_of(a)) {
       const std::uint32_t f = topology.face_of_corner(c);
       const std::size_t begin = mesh.face_begin(f), size = mesh.face_size(f), k = c - begin;
-      const std::uint32_t next = mesh.indices[begin + (k + 1 == size ? 0 : k + 1)];
-      const std::uint32_t previous = mesh.indices[begin + (k == 0 ? size - 1 : k - 1)];
+      const auto [next, previous] = detail::corner_neighbours(mesh.indices.data() + begin, size, k);
       if (next > a) uses.push_back({next, f, 1});
       if (previous > a) uses.push_back({previous, f, 0});
     }

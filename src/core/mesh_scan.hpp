@@ -27,6 +27,11 @@ struct BlockBounds {
   std::size_t block_count() const { return min_vertex.size(); }
 };
 
+// BlockBounds holding a copy of the given per-block bounds (a Topology's).
+inline BlockBounds block_bounds(std::span<const std::uint32_t> min, std::span<const std::uint32_t> max) {
+  return {{min.begin(), min.end()}, {max.begin(), max.end()}};
+}
+
 // Power of two s such that edge vectors scaled by s have length <= 1 (within a factor 2);
 // multiplying by a power of two is exact in float, so results do not depend on it, except that
 // huge (1e30) and tiny (1e-30) meshes no longer overflow or underflow.

@@ -22,6 +22,7 @@
 #include "face_corners.hpp"
 #include "mesh_scan.hpp"
 #include "normalkit/huge_pages.hpp"
+#include "vertex_sums.hpp"
 
 namespace nk::detail {
 namespace {
@@ -270,8 +271,7 @@ std::vector<std::uint8_t> fan_shapes(const Topology& topology, std::size_t min_s
     });
     return shapes;
   }
-  const BlockBounds bounds{{topology.block_min_vertex().begin(), topology.block_min_vertex().end()},
-                           {topology.block_max_vertex().begin(), topology.block_max_vertex().end()}};
+  const BlockBounds bounds = block_bounds(topology.block_min_vertex(), topology.block_max_vertex());
   const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
   const std::size_t ranges = std::max(vertex_range_count(vertices, bounds, threads),
                                       (topology.corner_count() + max_staged_corners - 1) / max_staged_corners);
@@ -319,7 +319,7 @@ OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> po
   if (!rules.smoothing_groups.empty()) mark_group_changes(topology, rules.smoothing_groups, grouped);
 
   // The axis of each vertex's cone is its vertex normal, which is also what its corners get.
-  vertex_normals(topology, positions, std::span<Vec3>(axis, vertices), {.weighting = weighting});
+  vertex_normals_of_checked(topology, positions, scale, std::span<Vec3>(axis, vertices), {.weighting = weighting});
 
   const FacePass pass{topology.view(positions),
                       scale,

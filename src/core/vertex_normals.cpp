@@ -339,17 +339,23 @@ Diagnostics vertex_normals(const Topology& topology, std::span<const Vec3> posit
     throw Error("positions have " + std::to_string(positions.size()) + " entries, but the topology has " +
                 std::to_string(topology.vertex_count()) + " vertices");
   check_output(out.size(), topology.vertex_count(), "vertices");
-  const float scale = detail::check_positions(positions);
+  Diagnostics diagnostics =
+      detail::vertex_normals_of_checked(topology, positions, detail::check_positions(positions), out, options);
+  detail::enforce_strict(options, diagnostics);
+  return diagnostics;
+}
+
+namespace detail {
+
+Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const Vec3> positions, float scale,
+                                      std::span<Vec3> out, const NormalOptions& options) {
   const MeshView mesh = topology.view(positions);
-  auto bounds = [](std::span<const std::uint32_t> min, std::span<const std::uint32_t> max) {
-    return detail::BlockBounds{{min.begin(), min.end()}, {max.begin(), max.end()}};
-  };
   Diagnostics diagnostics =
       topology.first_use_order().empty()
-          ? compute_in_given_order(mesh, bounds(topology.block_min_vertex(), topology.block_max_vertex()), scale, out,
-                                   options)
+          ? compute_in_given_order(mesh, block_bounds(topology.block_min_vertex(), topology.block_max_vertex()),
+                                   scale, out, options)
           : compute_renumbered(mesh, topology.first_use_order(), topology.first_use_indices(),
-                               bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex()),
+                               block_bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex()),
                                scale, out, options);
   if (topology.welded()) {
     const auto canonical = topology.canonical();
@@ -357,8 +363,9 @@ Diagnostics vertex_normals(const Topology& topology, std::span<const Vec3> posit
     diagnostics.isolated_vertices -= topology.welded_vertices();
     diagnostics.welded_vertices = topology.welded_vertices();
   }
-  detail::enforce_strict(options, diagnostics);
   return diagnostics;
 }
+
+}  // namespace detail
 
 }  // namespace nk

@@ -22,4 +22,9 @@ void finish_vertex_normals(const MeshView& mesh, Weighting weighting, float scal
 // Throws nk::Error listing the counts when options.strict and anything was degenerate.
 void enforce_strict(const NormalOptions& options, const Diagnostics& diagnostics);
 
+// vertex_normals over a Topology, for callers that have checked the positions (size, finite)
+// and hold their scale: no second pass over them, and options.strict is the caller's to apply.
+Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const Vec3> positions, float scale,
+                                      std::span<Vec3> out, const NormalOptions& options);
+
 }  // namespace nk::detail

@@ -350,13 +350,16 @@ namespace detail {
 Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const Vec3> positions, float scale,
                                       std::span<Vec3> out, const NormalOptions& options) {
   const MeshView mesh = topology.view(positions);
-  Diagnostics diagnostics =
-      topology.first_use_order().empty()
-          ? compute_in_given_order(mesh, block_bounds(topology.block_min_vertex(), topology.block_max_vertex()),
-                                   scale, out, options)
-          : compute_renumbered(mesh, topology.first_use_order(), topology.first_use_indices(),
-                               block_bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex()),
-                               scale, out, options);
+  Diagnostics diagnostics;
+  if (topology.first_use_order().empty()) {
+    diagnostics = compute_in_given_order(mesh, block_bounds(topology.block_min_vertex(), topology.block_max_vertex()),
+                                         scale, out, options);
+  } else {
+    const BlockBounds bounds =
+        block_bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex());
+    diagnostics = compute_renumbered(mesh, topology.first_use_order(), topology.first_use_indices(), bounds, scale,
+                                     out, options);
+  }
   if (topology.welded()) {
     const auto canonical = topology.canonical();
     for (std::size_t v = 0; v < out.size(); ++v) out[v] = out[canonical[v]];

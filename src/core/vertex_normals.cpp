@@ -27,14 +27,32 @@
 namespace nk::detail {
 namespace {
 
+// Where the terms of the corners go: their sum per vertex, and either the sum of their lengths
+// per vertex (`magnitudes`) or, when that is null, only the largest length of any of them
+// (`largest`: the bound of the Topology path's cancellation test, topology_vertex_normals.cpp).
+struct SumTarget {
+  Vec3* sums;
+  float* magnitudes;
+  float largest = 0;
+
+  template <bool Magnitudes>
+  void add(std::uint32_t v, const Vec3& direction, float direction_length, float weight) {
+    sums[v] += direction * weight;
+    const float magnitude = direction_length * weight;
+    if constexpr (Magnitudes)
+      magnitudes[v] += magnitude;
+    else
+      largest = std::max(largest, magnitude);
+  }
+};
+
 // Adds one triangle's terms to the corners in [first, end) (all of them when `all`).
+template <bool Magnitudes>
 inline void add_triangle(const std::uint32_t* v, const Vec3& direction, float direction_length, const float* weight,
-                         bool all, std::uint32_t first, std::uint32_t end, std::span<Vec3> sums,
-                         std::span<float> magnitudes) {
+                         bool all, std::uint32_t first, std::uint32_t end, SumTarget& target) {
   for (int k = 0; k < 3; ++k) {
     if (!all && !(v[k] >= first && v[k] < end)) continue;
-    sums[v[k]] += direction * weight[k];
-    magnitudes[v[k]] += direction_length * weight[k];
+    target.add<Magnitudes>(v[k], direction, direction_length, weight[k]);
   }
 }
 
@@ -43,10 +61,11 @@ inline bool touches(const std::uint32_t* v, std::uint32_t first, std::uint32_t e
 }
 
 // Faces [face_begin, face_end) of one block, one face at a time (Area, Uniform).
-template <Weighting W>
+template <Weighting W, bool Magnitudes>
 void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices, std::size_t face_begin,
                              std::size_t face_end, bool inside, float scale, std::uint32_t first, std::uint32_t end,
-                             std::span<Vec3> sums, std::span<float> magnitudes, std::size_t& degenerate) {
+                             SumTarget& shared_target, std::size_t& degenerate) {
+  SumTarget target = shared_target;  // a local copy stays in registers: stores to sums cannot alias it
   for (std::size_t f = face_begin; f < face_end; ++f) {
     const std::uint32_t* v = indices + 3 * f;
     if (!inside && !touches(v, first, end)) continue;
@@ -55,16 +74,17 @@ void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices
       if (v[0] >= first && v[0] < end) ++degenerate;  // counted once, by the owner of corner 0
       continue;
     }
-    add_triangle(v, terms.direction, terms.direction_length, terms.weight, inside, first, end, sums, magnitudes);
+    add_triangle<Magnitudes>(v, terms.direction, terms.direction_length, terms.weight, inside, first, end, target);
   }
+  shared_target.largest = target.largest;
 }
 
 // The same through TriangleBatch, 64 faces at a time (every other weighting).
-template <Weighting W>
+template <Weighting W, bool Magnitudes>
 void accumulate_block_batched(const Vec3* positions, const std::uint32_t* indices, std::size_t face_begin,
                               std::size_t face_end, bool inside, float scale, std::uint32_t first,
-                              std::uint32_t end, std::span<Vec3> sums, std::span<float> magnitudes,
-                              std::size_t& degenerate) {
+                              std::uint32_t end, SumTarget& shared_target, std::size_t& degenerate) {
+  SumTarget target = shared_target;  // as in accumulate_block_scalar
   TriangleBatch batch;
   for (std::size_t f0 = face_begin; f0 < face_end; f0 += TriangleBatch::capacity) {
     const std::size_t count = std::min(TriangleBatch::capacity, face_end - f0);
@@ -78,34 +98,33 @@ void accumulate_block_batched(const Vec3* positions, const std::uint32_t* indice
         continue;
       }
       const float weight[3] = {batch.w0[i], batch.w1[i], batch.w2[i]};
-      add_triangle(v, batch.direction(i), batch.length[i], weight, inside, first, end, sums, magnitudes);
+      add_triangle<Magnitudes>(v, batch.direction(i), batch.length[i], weight, inside, first, end, target);
     }
   }
+  shared_target.largest = target.largest;
 }
 
-template <Weighting W>
-void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float scale, std::span<Vec3> sums,
-                          std::span<float> magnitudes, std::uint32_t first, std::uint32_t end,
-                          std::size_t& degenerate) {
+template <Weighting W, bool Magnitudes>
+void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float scale, SumTarget& target,
+                          std::uint32_t first, std::uint32_t end, std::size_t& degenerate) {
   const std::size_t faces = mesh.face_count();
-  const bool owns_all = first == 0 && end == sums.size();
+  const bool owns_all = first == 0 && end == mesh.vertex_count();
   for (std::size_t b = 0; b < bounds.block_count(); ++b) {
     if (!block_touches(bounds, b, first, end)) continue;
     const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
     const bool inside = owns_all || (bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
     if constexpr (batch_pays<W>) {
-      accumulate_block_batched<W>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale,
-                                  first, end, sums, magnitudes, degenerate);
+      accumulate_block_batched<W, Magnitudes>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end,
+                                              inside, scale, first, end, target, degenerate);
     } else {
-      accumulate_block_scalar<W>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale,
-                                 first, end, sums, magnitudes, degenerate);
+      accumulate_block_scalar<W, Magnitudes>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end,
+                                             inside, scale, first, end, target, degenerate);
     }
   }
 }
 
 void accumulate_polygons(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                         std::span<Vec3> sums, std::span<float> magnitudes, std::uint32_t first,
-                         std::uint32_t end, std::size_t& degenerate) {
+                         SumTarget& target, std::uint32_t first, std::uint32_t end, std::size_t& degenerate) {
   const std::size_t faces = mesh.face_count();
   std::vector<float> weights;
   for (std::size_t b = 0; b < bounds.block_count(); ++b) {
@@ -138,11 +157,44 @@ void accumulate_polygons(const MeshView& mesh, const BlockBounds& bounds, Weight
       }
       for (std::size_t k = 0; k < size; ++k) {
         if (!(corner[k] >= first && corner[k] < end)) continue;
-        sums[corner[k]] += direction * weights[k];
-        magnitudes[corner[k]] += direction_length * weights[k];
+        if (target.magnitudes)
+          target.add<true>(corner[k], direction, direction_length, weights[k]);
+        else
+          target.add<false>(corner[k], direction, direction_length, weights[k]);
       }
     }
   }
+}
+
+}  // namespace
+
+SumResult accumulate_vertex_sums(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                 std::span<Vec3> sums, std::span<float> magnitudes) {
+  SumResult result;
+  std::mutex mutex;
+  const bool with_magnitudes = !magnitudes.empty();
+  for_vertex_ranges(mesh.vertex_count(), mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
+    // Each task clears its own range: in parallel, and the first touch of fresh pages happens
+    // on the thread that then uses them.
+    std::fill(sums.begin() + first, sums.begin() + end, Vec3{});
+    if (with_magnitudes) std::fill(magnitudes.begin() + first, magnitudes.begin() + end, 0.0f);
+    SumTarget target{sums.data(), with_magnitudes ? magnitudes.data() : nullptr};
+    std::size_t degenerate = 0;
+    if (mesh.triangles_only()) {
+      dispatch(weighting, [&]<Weighting W>() {
+        if (with_magnitudes)
+          accumulate_triangles<W, true>(mesh, bounds, scale, target, first, end, degenerate);
+        else
+          accumulate_triangles<W, false>(mesh, bounds, scale, target, first, end, degenerate);
+      });
+    } else {
+      accumulate_polygons(mesh, bounds, weighting, scale, target, first, end, degenerate);
+    }
+    std::lock_guard lock(mutex);
+    result.degenerate_faces += degenerate;
+    result.largest_term = std::max(result.largest_term, target.largest);
+  });
+  return result;
 }
 
 // The normal of the face with the largest weight at each cancelled vertex (first in face order
@@ -169,30 +221,6 @@ void fall_back_to_largest_face(const MeshView& mesh, Weighting weighting, float 
       if (cancelled[v] && magnitude > best[v]) best[v] = magnitude, out[v] = unit;
     }
   }
-}
-
-}  // namespace
-
-void accumulate_vertex_sums(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                            std::span<Vec3> sums, std::span<float> magnitudes, std::size_t& degenerate_faces) {
-  degenerate_faces = 0;
-  std::mutex mutex;
-  for_vertex_ranges(mesh.vertex_count(), mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
-    // Each task clears its own range: in parallel, and the first touch of fresh pages happens
-    // on the thread that then uses them.
-    std::fill(sums.begin() + first, sums.begin() + end, Vec3{});
-    std::fill(magnitudes.begin() + first, magnitudes.begin() + end, 0.0f);
-    std::size_t degenerate = 0;
-    if (mesh.triangles_only()) {
-      dispatch(weighting, [&]<Weighting W>() {
-        accumulate_triangles<W>(mesh, bounds, scale, sums, magnitudes, first, end, degenerate);
-      });
-    } else {
-      accumulate_polygons(mesh, bounds, weighting, scale, sums, magnitudes, first, end, degenerate);
-    }
-    std::lock_guard lock(mutex);
-    degenerate_faces += degenerate;
-  });
 }
 
 void finish_vertex_normals(const MeshView& mesh, Weighting weighting, float scale, std::span<Vec3> sums,
@@ -241,36 +269,27 @@ void enforce_strict(const NormalOptions& options, const Diagnostics& d) {
               " vertices whose normal sum cancels");
 }
 
-}  // namespace nk::detail
-
-namespace nk {
-namespace {
-
-void check_output(std::size_t got, std::size_t want, const char* what) {
+void check_output_size(std::size_t got, std::size_t want, const char* what) {
   if (got != want)
     throw Error(std::string("output span has ") + std::to_string(got) + " entries, but the mesh has " +
                 std::to_string(want) + " " + what);
 }
 
-Diagnostics compute_in_given_order(const MeshView& mesh, const detail::BlockBounds& bounds, float scale,
-                                   std::span<Vec3> out, const NormalOptions& options) {
+Diagnostics normals_in_given_order(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                   std::span<Vec3> out) {
   Diagnostics diagnostics;
   // Not initialised: accumulate_vertex_sums clears it in parallel.
   const LargeBuffer<float> magnitudes = make_large_buffer<float>(out.size());
   const std::span<float> magnitude_span(magnitudes.get(), out.size());
-  detail::accumulate_vertex_sums(mesh, bounds, options.weighting, scale, out, magnitude_span,
-                                 diagnostics.degenerate_faces);
-  detail::finish_vertex_normals(mesh, options.weighting, scale, out, magnitude_span, diagnostics);
+  diagnostics.degenerate_faces =
+      accumulate_vertex_sums(mesh, bounds, weighting, scale, out, magnitude_span).degenerate_faces;
+  finish_vertex_normals(mesh, weighting, scale, out, magnitude_span, diagnostics);
   return diagnostics;
 }
 
-// The same on a copy renumbered into `new_to_old` order (vertex_order.hpp), whose indices are
-// `indices` with block bounds `bounds`: positions gathered in, normals scattered back, one cache
-// miss per vertex each instead of several per corner. Every vertex sums the same terms in the
-// same face order, so the result is bitwise the same.
-Diagnostics compute_renumbered(const MeshView& mesh, std::span<const std::uint32_t> new_to_old,
-                               std::span<const std::uint32_t> indices, const detail::BlockBounds& bounds,
-                               float scale, std::span<Vec3> out, const NormalOptions& options) {
+Diagnostics normals_on_renumbered_copy(const MeshView& mesh, std::span<const std::uint32_t> new_to_old,
+                                       std::span<const std::uint32_t> indices, const BlockBounds& bounds,
+                                       std::span<Vec3> out, const OrderedNormals& compute) {
   const std::size_t vertices = mesh.vertex_count();
   const LargeBuffer<Vec3> positions = make_large_buffer<Vec3>(vertices);
   const LargeBuffer<Vec3> normals = make_large_buffer<Vec3>(vertices);
@@ -279,25 +298,32 @@ Diagnostics compute_renumbered(const MeshView& mesh, std::span<const std::uint32
     for (std::size_t n = range.begin(); n < range.end(); ++n) positions[n] = mesh.positions[new_to_old[n]];
   });
   const MeshView renumbered{{positions.get(), vertices}, indices, mesh.face_offsets};
-  const Diagnostics diagnostics =
-      compute_in_given_order(renumbered, bounds, scale, {normals.get(), vertices}, options);
+  const Diagnostics diagnostics = compute(renumbered, bounds, {normals.get(), vertices});
   tbb::parallel_for(all, [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t n = range.begin(); n < range.end(); ++n) out[new_to_old[n]] = normals[n];
   });
   return diagnostics;
 }
 
+}  // namespace nk::detail
+
+namespace nk {
+namespace {
+
 Diagnostics compute(const MeshView& mesh, const detail::BlockBounds& bounds, float scale, std::span<Vec3> out,
                     const NormalOptions& options) {
-  if (!detail::visits_vertices_poorly(mesh)) return compute_in_given_order(mesh, bounds, scale, out, options);
+  auto in_given_order = [&](const MeshView& m, const detail::BlockBounds& b, std::span<Vec3> o) {
+    return detail::normals_in_given_order(m, b, options.weighting, scale, o);
+  };
+  if (!detail::visits_vertices_poorly(mesh)) return in_given_order(mesh, bounds, out);
   const std::size_t vertices = mesh.vertex_count(), corners = mesh.indices.size();
   const LargeBuffer<std::uint32_t> new_to_old = make_large_buffer<std::uint32_t>(vertices);
   const LargeBuffer<std::uint32_t> indices = make_large_buffer<std::uint32_t>(corners);
   detail::first_use_order(mesh.indices, vertices, {new_to_old.get(), vertices}, {indices.get(), corners});
   const std::span<const std::uint32_t> renumbered(indices.get(), corners);
-  return compute_renumbered(mesh, {new_to_old.get(), vertices}, renumbered,
-                            detail::check_indices({mesh.positions, renumbered, mesh.face_offsets}), scale, out,
-                            options);
+  return detail::normals_on_renumbered_copy(mesh, {new_to_old.get(), vertices}, renumbered,
+                                            detail::check_indices({mesh.positions, renumbered, mesh.face_offsets}),
+                                            out, in_given_order);
 }
 
 }  // namespace
@@ -306,7 +332,7 @@ Diagnostics vertex_normals(const MeshView& mesh, std::span<Vec3> out, const Norm
   const float scale = detail::check_positions(mesh.positions);
   detail::check_faces(mesh);
   const detail::BlockBounds bounds = detail::check_indices(mesh);
-  check_output(out.size(), mesh.vertex_count(), "vertices");
+  detail::check_output_size(out.size(), mesh.vertex_count(), "vertices");
   Diagnostics diagnostics;
   if (!options.weld) {
     diagnostics = compute(mesh, bounds, scale, out, options);
@@ -332,43 +358,5 @@ std::vector<Vec3> vertex_normals(const MeshView& mesh, const NormalOptions& opti
   vertex_normals(mesh, out, options);
   return out;
 }
-
-Diagnostics vertex_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
-                           const NormalOptions& options) {
-  if (positions.size() != topology.vertex_count())
-    throw Error("positions have " + std::to_string(positions.size()) + " entries, but the topology has " +
-                std::to_string(topology.vertex_count()) + " vertices");
-  check_output(out.size(), topology.vertex_count(), "vertices");
-  Diagnostics diagnostics =
-      detail::vertex_normals_of_checked(topology, positions, detail::check_positions(positions), out, options);
-  detail::enforce_strict(options, diagnostics);
-  return diagnostics;
-}
-
-namespace detail {
-
-Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const Vec3> positions, float scale,
-                                      std::span<Vec3> out, const NormalOptions& options) {
-  const MeshView mesh = topology.view(positions);
-  Diagnostics diagnostics;
-  if (topology.first_use_order().empty()) {
-    diagnostics = compute_in_given_order(mesh, block_bounds(topology.block_min_vertex(), topology.block_max_vertex()),
-                                         scale, out, options);
-  } else {
-    const BlockBounds bounds =
-        block_bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex());
-    diagnostics = compute_renumbered(mesh, topology.first_use_order(), topology.first_use_indices(), bounds, scale,
-                                     out, options);
-  }
-  if (topology.welded()) {
-    const auto canonical = topology.canonical();
-    for (std::size_t v = 0; v < out.size(); ++v) out[v] = out[canonical[v]];
-    diagnostics.isolated_vertices -= topology.welded_vertices();
-    diagnostics.welded_vertices = topology.welded_vertices();
-  }
-  return diagnostics;
-}
-
-}  // namespace detail
 
 }  // namespace nk

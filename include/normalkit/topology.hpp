@@ -27,15 +27,22 @@ class Topology {
  public:
   // Validates the mesh (nk::Error on bad input) and builds the adjacency.
   static Topology build(const MeshView& mesh, const TopologyOptions& options = {});
+  // The same, but without weld it refers to mesh.indices instead of keeping a copy (4 bytes per
+  // corner less, and no copy to make): they must stay alive and unchanged while this Topology
+  // or a copy of it is used. The library's one-shot calls (corner_normals(mesh, ...) and the
+  // like) use it; with weld the remapped indices are the Topology's own, as with build.
+  static Topology build_borrowing(const MeshView& mesh, const TopologyOptions& options = {});
 
   std::size_t vertex_count() const { return vertex_count_; }
-  std::size_t face_count() const { return face_offsets_.empty() ? indices_.size() / 3 : face_offsets_.size() - 1; }
-  std::size_t corner_count() const { return indices_.size(); }
+  std::size_t face_count() const { return face_offsets_.empty() ? corner_count() / 3 : face_offsets_.size() - 1; }
+  std::size_t corner_count() const { return indices().size(); }
 
   // The indices adjacency follows: the input's, or remapped to canonical vertices when welded.
-  std::span<const std::uint32_t> indices() const { return indices_; }
+  std::span<const std::uint32_t> indices() const {
+    return borrowed_indices_.data() ? borrowed_indices_ : std::span<const std::uint32_t>(indices_);
+  }
   std::span<const std::uint32_t> face_offsets() const { return face_offsets_; }
-  MeshView view(std::span<const Vec3> positions) const { return {positions, indices_, face_offsets_}; }
+  MeshView view(std::span<const Vec3> positions) const { return {positions, indices(), face_offsets_}; }
 
   // vertex -> corners, CSR; vertex_count()+1 offsets.
   std::span<const std::uint32_t> corner_offsets() const { return corner_offsets_; }
@@ -81,8 +88,11 @@ class Topology {
   // would otherwise be mostly page faults.
   using Indices = std::vector<std::uint32_t, HugePageAllocator<std::uint32_t>>;
 
+  static Topology build_from(const MeshView& mesh, const TopologyOptions& options, bool borrow);
+
   std::size_t vertex_count_ = 0;
-  Indices indices_;
+  Indices indices_;                                  // empty when borrowed
+  std::span<const std::uint32_t> borrowed_indices_;  // the caller's (build_borrowing), else empty
   std::vector<std::uint32_t> face_offsets_;
   Indices corner_offsets_;
   Indices vertex_corners_;

@@ -159,7 +159,7 @@ CornerDiagnostics corner_normals(const Topology& topology, std::span<const Vec3>
 }
 
 CornerDiagnostics corner_normals(const MeshView& mesh, std::span<Vec3> out, const CornerOptions& options) {
-  const Topology topology = Topology::build(mesh, {.weld = options.weld});
+  const Topology topology = Topology::build_borrowing(mesh, {.weld = options.weld});
   return corner_normals(topology, mesh.positions, out, options);
 }
 
@@ -178,7 +178,7 @@ CornerDiagnostics corner_fans(const Topology& topology, std::span<const Vec3> po
 
 CornerDiagnostics corner_fans(const MeshView& mesh, std::span<std::uint32_t> fan_of_corner,
                               const CornerOptions& options) {
-  const Topology topology = Topology::build(mesh, {.weld = options.weld});
+  const Topology topology = Topology::build_borrowing(mesh, {.weld = options.weld});
   return corner_fans(topology, mesh.positions, fan_of_corner, options);
 }
 

@@ -274,7 +274,7 @@ void check_flip_size(std::size_t flips, std::size_t faces) {
 
 Orientation orient_faces(const MeshView& mesh, const OrientOptions& options) {
   if (!(options.min_open_score >= 0)) throw Error("orient_faces: min_open_score must be >= 0");
-  const Topology topology = Topology::build(mesh);  // validates the mesh
+  const Topology topology = Topology::build_borrowing(mesh);  // validates the mesh
   const std::size_t face_count = mesh.face_count();
   const std::vector<Edges> edges = classify_edges(mesh, topology);
   const Adjacency adjacency = adjacency_of(face_count, edges);

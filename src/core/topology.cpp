@@ -51,6 +51,14 @@ void build_lists(const MeshView& mesh, const detail::BlockBounds& bounds, Array&
 }  // namespace
 
 Topology Topology::build(const MeshView& input, const TopologyOptions& options) {
+  return build_from(input, options, false);
+}
+
+Topology Topology::build_borrowing(const MeshView& input, const TopologyOptions& options) {
+  return build_from(input, options, !options.weld);
+}
+
+Topology Topology::build_from(const MeshView& input, const TopologyOptions& options, bool borrow) {
   detail::check_positions(input.positions);
   detail::check_faces(input);
   detail::BlockBounds bounds = detail::check_indices(input);
@@ -61,7 +69,10 @@ Topology Topology::build(const MeshView& input, const TopologyOptions& options) 
   topology.corner_cache_ = std::make_shared<CornerCache>();
   topology.vertex_count_ = input.vertex_count();
   topology.face_offsets_.assign(input.face_offsets.begin(), input.face_offsets.end());
-  topology.indices_.assign(input.indices.begin(), input.indices.end());
+  if (borrow)
+    topology.borrowed_indices_ = input.indices;
+  else
+    topology.indices_.assign(input.indices.begin(), input.indices.end());
   if (options.weld) {
     const Weld weld = weld_vertices(input.positions);
     topology.canonical_.resize(input.vertex_count());

@@ -168,7 +168,7 @@ CornerDiagnostics weighted_normals(const Topology& topology, std::span<const Vec
 }
 
 CornerDiagnostics weighted_normals(const MeshView& mesh, std::span<Vec3> out, const WeightedNormalOptions& options) {
-  const Topology topology = Topology::build(mesh, {.weld = options.weld});
+  const Topology topology = Topology::build_borrowing(mesh, {.weld = options.weld});
   return weighted_normals(topology, mesh.positions, out, options);
 }
 

@@ -94,6 +94,30 @@ TEST(Topology, OwnsItsArrays) {
   EXPECT_EQ(t.vertex_count(), 42u);
 }
 
+
+TEST(Topology, BorrowingRefersToTheCallersIndicesAndBuildsTheSameArrays) {
+  const Mesh m = nk::shuffle_vertices(nk::icosphere(7), 3);  // also the first-use renumbering
+  const Topology owned = Topology::build(m.view());
+  const Topology borrowed = Topology::build_borrowing(m.view());
+  EXPECT_EQ(borrowed.indices().data(), m.indices.data());
+  EXPECT_NE(owned.indices().data(), m.indices.data());
+  const Topology copy = borrowed;  // a copy borrows the same array
+  EXPECT_EQ(copy.indices().data(), m.indices.data());
+  for (const Topology* t : {&borrowed, &copy}) {
+    EXPECT_EQ(t->corner_count(), owned.corner_count());
+    EXPECT_EQ(t->face_count(), owned.face_count());
+    EXPECT_EQ(to_vector(t->corner_offsets()), to_vector(owned.corner_offsets()));
+    EXPECT_EQ(to_vector(t->vertex_corners()), to_vector(owned.vertex_corners()));
+    EXPECT_EQ(to_vector(t->block_min_vertex()), to_vector(owned.block_min_vertex()));
+    EXPECT_EQ(to_vector(t->first_use_order()), to_vector(owned.first_use_order()));
+    EXPECT_EQ(to_vector(t->first_use_indices()), to_vector(owned.first_use_indices()));
+  }
+  // Welding remaps the indices, so those are the Topology's own even when borrowing.
+  const Mesh soup = nk::reference::deindex(nk::icosphere(1));
+  const Topology welded = Topology::build_borrowing(soup.view(), {.weld = true});
+  EXPECT_NE(welded.indices().data(), soup.indices.data());
+  EXPECT_EQ(to_vector(welded.indices()), to_vector(Topology::build(soup.view(), {.weld = true}).indices()));
+}
 TEST(Topology, WeldCanonicalMap) {
   // The unit cube with 24 vertices (4 copies per square, as UV seams leave them): welding maps
   // the three copies of each corner onto one canonical vertex with the same position.

@@ -31,6 +31,7 @@
 #include "commands.hpp"
 #include "normalkit/corners.hpp"
 #include "normalkit/error.hpp"
+#include "normalkit/huge_pages.hpp"
 #include "normalkit/io.hpp"
 #include "normalkit/normals.hpp"
 #include "normalkit/orient.hpp"
@@ -230,7 +231,11 @@ SharpFeatures sharp_features(const NormalsArguments& arguments, const Mesh& mesh
 // Corner normals (or Blender's weighted normals), then the split. Returns the diagnostics.
 CornerDiagnostics compute_corner_normals(const NormalsArguments& arguments, const NormalOptions& options,
                                          const SharpFeatures& sharp, Mesh& mesh, Timings& timings) {
-  std::vector<Vec3> normals(mesh.indices.size());
+  // Uninitialised: every corner is written (CornerNormals.EveryCornerIsWrittenWhateverItHeldBefore),
+  // in parallel, so the 12 bytes per corner are faulted in by the threads that fill them rather
+  // than zeroed first on one thread.
+  const LargeBuffer<Vec3> buffer = make_large_buffer<Vec3>(mesh.indices.size());
+  const std::span<Vec3> normals(buffer.get(), mesh.indices.size());
   const CornerDiagnostics diagnostics = timings.run("normals", "computing corner normals", [&] {
     if (!arguments.weighted_normal.empty()) {
       WeightedNormalOptions weighted = parse_weighted_normal(arguments.weighted_normal);

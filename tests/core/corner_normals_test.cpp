@@ -10,8 +10,10 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <numbers>
@@ -489,6 +491,39 @@ TEST(CornerNormals, ZeroAreaFacesJoinButNeverBridge) {
   CornerOptions strict = options;
   strict.strict = true;
   EXPECT_THROW(nk::corner_normals(cube.view(), out, strict), nk::Error);
+}
+
+TEST(CornerNormals, EveryCornerIsWrittenWhateverItHeldBefore) {
+  // The CLI hands corner_normals and weighted_normals uninitialised memory: every corner must be
+  // written, on the shortcut and on the grouping path, for degenerate, isolated, non-manifold
+  // and cancelling corners too. Output filled with NaN first; none may survive.
+  const bool split[6] = {true, true, true, true, true, true};
+  Mesh m = ref::cube_triangles(split);
+  const std::uint32_t middle = std::uint32_t(m.positions.size());
+  m.positions.push_back({0.5f, 0, 0});
+  m.indices.insert(m.indices.end(), {0, middle, 1});  // a sliver: degenerate, non-manifold edge
+  const Mesh sphere = nk::icosphere(3);
+  const std::uint32_t base = std::uint32_t(m.positions.size());
+  for (const Vec3& p : sphere.positions) m.positions.push_back({p.x + 4, p.y, p.z});
+  for (std::uint32_t i : sphere.indices) m.indices.push_back(base + i);
+  const std::uint32_t sheet = std::uint32_t(m.positions.size());  // a two-sided triangle: cancels
+  m.positions.insert(m.positions.end(), {{8, 0, 0}, {9, 0, 0}, {8, 1, 0}});
+  m.indices.insert(m.indices.end(), {sheet, sheet + 1, sheet + 2, sheet, sheet + 2, sheet + 1});
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  auto no_nan = [](const std::vector<Vec3>& out) {
+    return std::none_of(out.begin(), out.end(), [](const Vec3& n) { return std::isnan(n.x + n.y + n.z); });
+  };
+  for (float degrees : {0.5f, 30.0f, 100.0f}) {
+    std::vector<Vec3> out(m.indices.size(), Vec3{nan, nan, nan});
+    nk::corner_normals(m.view(), out, crease(degrees));
+    EXPECT_TRUE(no_nan(out)) << degrees;
+    std::vector<Vec3> weighted(m.indices.size(), Vec3{nan, nan, nan});
+    nk::WeightedNormalOptions options;
+    options.sharp.crease_angle_degrees = degrees;
+    options.keep_sharp = degrees > 0;
+    nk::weighted_normals(m.view(), weighted, options);
+    EXPECT_TRUE(no_nan(weighted)) << degrees;
+  }
 }
 
 TEST(CornerNormals, WeldJoinsSplitVertices) {

@@ -18,6 +18,7 @@
 #include <memory>
 #include <new>
 #include <type_traits>
+#include <utility>
 
 namespace nk {
 
@@ -48,6 +49,30 @@ struct HugePageAllocator {
 };
 
 void release_large(void* p) noexcept;
+
+// HugePageAllocator whose containers leave the elements that resize(n) adds default-initialised,
+// i.e. uninitialised for integers and floats: for arrays filled completely right after, often in
+// parallel. Zeroing them first would be a sequential pass that also takes every page fault of
+// the fresh memory on one thread.
+template <typename T>
+struct FillLaterAllocator : HugePageAllocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = FillLaterAllocator<U>;
+  };
+  FillLaterAllocator() = default;
+  template <typename U>
+  FillLaterAllocator(const FillLaterAllocator<U>&) noexcept {}
+
+  template <typename U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
 
 template <typename T>
 void HugePageAllocator<T>::deallocate(T* p, std::size_t) noexcept {

@@ -85,8 +85,8 @@ class Topology {
 
  private:
   // Arrays the size of the index buffer: on huge pages (huge_pages.hpp), where building them
-  // would otherwise be mostly page faults.
-  using Indices = std::vector<std::uint32_t, HugePageAllocator<std::uint32_t>>;
+  // would otherwise be mostly page faults, and not zeroed by resize: build fills each of them.
+  using Indices = std::vector<std::uint32_t, FillLaterAllocator<std::uint32_t>>;
 
   static Topology build_from(const MeshView& mesh, const TopologyOptions& options, bool borrow);
 

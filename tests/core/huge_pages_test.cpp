@@ -44,6 +44,28 @@ TEST(HugePages, AllocatorBacksAVector) {
   EXPECT_TRUE(other == v.get_allocator());
 }
 
+// Default initialisation still runs a class type's constructor.
+struct Marked {
+  int value = 41;
+};
+
+TEST(HugePages, FillLaterAllocatorBehavesLikeAVectorWithoutZeroingWhatItAdds) {
+  std::vector<std::uint32_t, FillLaterAllocator<std::uint32_t>> v;
+  v.assign(3'000'000, 5u);  // explicit values are kept
+  EXPECT_EQ(v[2'999'999], 5u);
+  v.resize(3'000'010);  // added elements are the caller's to fill
+  for (std::size_t i = 3'000'000; i < v.size(); ++i) v[i] = std::uint32_t(i);
+  EXPECT_EQ(v.back(), 3'000'009u);
+  v.resize(3'000'020, 9u);
+  EXPECT_EQ(v.back(), 9u);
+  const auto copy = v;
+  EXPECT_EQ(copy, v);
+  std::vector<Marked, FillLaterAllocator<Marked>> marked(4);
+  EXPECT_EQ(marked[3].value, 41);  // class types still run their default constructor
+  const HugePageAllocator<float> base(v.get_allocator());
+  EXPECT_TRUE(base == v.get_allocator());
+}
+
 TEST(HugePages, ImpossibleSizesFailCleanly) {
   EXPECT_EQ(allocate_large(std::size_t(-1)), nullptr);
   HugePageAllocator<double> allocator;

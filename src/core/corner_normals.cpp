@@ -95,9 +95,7 @@ void count_fans(const FanScratch& s, FanCounts& counts) {
 CornerDiagnostics corner_pass(const Topology& topology, std::span<const Vec3> positions, Weighting weighting,
                               const CornerOptions& options, std::span<Vec3> normals,
                               std::span<std::uint32_t> fan_of_corner, bool shortcut) {
-  if (positions.size() != topology.vertex_count())
-    throw Error("positions have " + std::to_string(positions.size()) + " entries, but the topology has " +
-                std::to_string(topology.vertex_count()) + " vertices");
+  check_position_count(positions.size(), topology.vertex_count());
   const float scale = check_positions(positions);
   const SharpRules rules = prepare_sharp_rules(options.sharp, topology);
   const MeshView mesh = topology.view(positions);
@@ -137,24 +135,13 @@ CornerDiagnostics corner_pass(const Topology& topology, std::span<const Vec3> po
                 std::to_string(diagnostics.cancelled_fans) + " fans whose normal sum cancels");
   return diagnostics;
 }
-
-namespace {
-
-template <typename T>
-void check_corner_output(std::span<T> out, std::size_t corners) {
-  if (out.size() != corners)
-    throw Error("output span has " + std::to_string(out.size()) + " entries, but the mesh has " +
-                std::to_string(corners) + " corners");
-}
-
-}  // namespace
 }  // namespace nk::detail
 
 namespace nk {
 
 CornerDiagnostics corner_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
                                  const CornerOptions& options) {
-  detail::check_corner_output(out, topology.corner_count());
+  detail::check_output_size(out.size(), topology.corner_count(), "corners");
   return detail::corner_pass(topology, positions, options.weighting, options, out, {}, true);
 }
 
@@ -172,7 +159,7 @@ std::vector<Vec3> corner_normals(const MeshView& mesh, const CornerOptions& opti
 // Fans need no weights: the cheapest weighting gives the same unit normals and zero-area tests.
 CornerDiagnostics corner_fans(const Topology& topology, std::span<const Vec3> positions,
                               std::span<std::uint32_t> fan_of_corner, const CornerOptions& options) {
-  detail::check_corner_output(fan_of_corner, topology.corner_count());
+  detail::check_output_size(fan_of_corner.size(), topology.corner_count(), "corners");
   return detail::corner_pass(topology, positions, Weighting::Uniform, options, {}, fan_of_corner, true);
 }
 

@@ -1,14 +1,12 @@
 // Face normals: the normalised cross product of two edge vectors for a triangle, Newell's
 // vector for a polygon (exact for planar polygons, concave ones included, and the standard
 // best-fit direction for non-planar ones).
-#include <string>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
 #include "corner_terms.hpp"
 #include "mesh_scan.hpp"
-#include "normalkit/error.hpp"
 #include "vertex_sums.hpp"
 
 namespace nk {
@@ -19,9 +17,7 @@ Diagnostics face_normals(const MeshView& mesh, std::span<Vec3> out, const Normal
   const float scale = detail::check_positions(mesh.positions);
   detail::check_faces(mesh);
   detail::check_indices(mesh);
-  if (out.size() != mesh.face_count())
-    throw Error("output span has " + std::to_string(out.size()) + " entries, but the mesh has " +
-                std::to_string(mesh.face_count()) + " faces");
+  detail::check_output_size(out.size(), mesh.face_count(), "faces");
   Diagnostics diagnostics;
   diagnostics.degenerate_faces = tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, mesh.face_count(), detail::faces_per_block), std::size_t(0),

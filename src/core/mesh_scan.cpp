@@ -108,6 +108,18 @@ float scale_for(const Box& box) {
 
 float position_scale(std::span<const Vec3> positions) { return scale_for(scan(positions)); }
 
+void check_output_size(std::size_t got, std::size_t want, const char* what) {
+  if (got != want)
+    throw Error("output span has " + std::to_string(got) + " entries, but the mesh has " + std::to_string(want) +
+                " " + what);
+}
+
+void check_position_count(std::size_t positions, std::size_t vertices) {
+  if (positions != vertices)
+    throw Error("positions have " + std::to_string(positions) + " entries, but the topology has " +
+                std::to_string(vertices) + " vertices");
+}
+
 float check_positions(std::span<const Vec3> positions) {
   if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
     throw Error("mesh has " + std::to_string(positions.size()) + " vertices; at most 4294967294 are supported");

@@ -37,6 +37,12 @@ inline BlockBounds block_bounds(std::span<const std::uint32_t> min, std::span<co
 // huge (1e30) and tiny (1e-30) meshes no longer overflow or underflow.
 float position_scale(std::span<const Vec3> positions);
 
+// Throws nk::Error when an output span has `got` entries instead of `want` `what` ("corners").
+void check_output_size(std::size_t got, std::size_t want, const char* what);
+
+// Throws nk::Error unless a Topology of `vertices` vertices is given as many positions.
+void check_position_count(std::size_t positions, std::size_t vertices);
+
 // Throws nk::Error for the first non-finite coordinate; returns position_scale.
 float check_positions(std::span<const Vec3> positions);
 

@@ -8,10 +8,6 @@
 #include <mutex>
 #include <numbers>
 
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
-
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -56,16 +52,10 @@ CornerNeighbours neighbours_of(const Topology& topology, std::uint32_t corner) {
 }
 
 // Bit j set, for j < k <= 16, where values[j] == x. values must be readable up to index 16 (the
-// entries from k on are ignored). One masked vector compare where the build targets AVX-512.
+// entries from k on are ignored): smooth_fans.hpp's vector compare over all 16, masked to k.
 std::uint32_t matches(const std::uint32_t* values, std::size_t k, std::uint32_t x) {
-  const std::uint32_t lanes = (std::uint32_t(1) << k) - 1;
-#if defined(__AVX512F__)
-  return _mm512_mask_cmpeq_epi32_mask(__mmask16(lanes), _mm512_loadu_si512(values), _mm512_set1_epi32(int(x)));
-#else
-  std::uint32_t mask = 0;
-  for (std::size_t j = 0; j < k; ++j) mask |= std::uint32_t(values[j] == x) << j;
-  return mask & lanes;
-#endif
+  static_assert(max_one_fan_corners % 8 == 0, "match_mask compares whole groups of 8");
+  return match_mask(values, max_one_fan_corners, x) & ((std::uint32_t(1) << k) - 1);
 }
 
 // One vertex's shape (fan_shapes) from the next and previous vertices of its k corners (in any

@@ -203,9 +203,7 @@ namespace nk {
 
 Diagnostics vertex_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
                            const NormalOptions& options) {
-  if (positions.size() != topology.vertex_count())
-    throw Error("positions have " + std::to_string(positions.size()) + " entries, but the topology has " +
-                std::to_string(topology.vertex_count()) + " vertices");
+  detail::check_position_count(positions.size(), topology.vertex_count());
   detail::check_output_size(out.size(), topology.vertex_count(), "vertices");
   Diagnostics diagnostics =
       detail::vertex_normals_of_checked(topology, positions, detail::check_positions(positions), out, options);

@@ -269,12 +269,6 @@ void enforce_strict(const NormalOptions& options, const Diagnostics& d) {
               " vertices whose normal sum cancels");
 }
 
-void check_output_size(std::size_t got, std::size_t want, const char* what) {
-  if (got != want)
-    throw Error(std::string("output span has ") + std::to_string(got) + " entries, but the mesh has " +
-                std::to_string(want) + " " + what);
-}
-
 Diagnostics normals_in_given_order(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
                                    std::span<Vec3> out) {
   Diagnostics diagnostics;

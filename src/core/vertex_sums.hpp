@@ -47,9 +47,6 @@ Diagnostics normals_on_renumbered_copy(const MeshView& mesh, std::span<const std
 // Throws nk::Error listing the counts when options.strict and anything was degenerate.
 void enforce_strict(const NormalOptions& options, const Diagnostics& diagnostics);
 
-// Throws nk::Error when an output span has `got` entries instead of `want` `what`.
-void check_output_size(std::size_t got, std::size_t want, const char* what);
-
 // How the Topology path's cancellation test went (topology_vertex_normals.cpp), for tests:
 // vertices the bound left undecided, and whether there were so many that the sums were redone.
 struct BoundReport {

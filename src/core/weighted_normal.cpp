@@ -122,12 +122,8 @@ namespace nk {
 
 CornerDiagnostics weighted_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
                                    const WeightedNormalOptions& options) {
-  if (positions.size() != topology.vertex_count())
-    throw Error("positions have " + std::to_string(positions.size()) + " entries, but the topology has " +
-                std::to_string(topology.vertex_count()) + " vertices");
-  if (out.size() != topology.corner_count())
-    throw Error("output span has " + std::to_string(out.size()) + " entries, but the mesh has " +
-                std::to_string(topology.corner_count()) + " corners");
+  detail::check_position_count(positions.size(), topology.vertex_count());
+  detail::check_output_size(out.size(), topology.corner_count(), "corners");
   if (!options.face_strength.empty() && options.face_strength.size() != topology.face_count())
     throw Error("face_strength has " + std::to_string(options.face_strength.size()) + " entries, but the mesh has " +
                 std::to_string(topology.face_count()) + " faces");

@@ -74,6 +74,9 @@ class Topology {
   std::span<const std::uint32_t> first_use_indices() const { return first_use_indices_; }
   std::span<const std::uint32_t> first_use_block_min_vertex() const { return first_use_block_min_; }
   std::span<const std::uint32_t> first_use_block_max_vertex() const { return first_use_block_max_; }
+  // The corner offsets in that numbering: renumbered vertex n has
+  // first_use_corner_offsets()[n + 1] - first_use_corner_offsets()[n] corners.
+  std::span<const std::uint32_t> first_use_corner_offsets() const { return first_use_offsets_; }
 
   // Per vertex, whether its corners form one manifold fan, and its boundary edges: internal to
   // corner normals (src/core/one_fan_vertices.hpp). A property of the indices alone, worked out
@@ -103,6 +106,7 @@ class Topology {
   std::vector<std::uint32_t> block_max_;
   Indices first_use_order_;
   Indices first_use_indices_;
+  Indices first_use_offsets_;
   std::vector<std::uint32_t> first_use_block_min_;
   std::vector<std::uint32_t> first_use_block_max_;
   std::shared_ptr<CornerCache> corner_cache_;

@@ -109,6 +109,7 @@ Topology Topology::build_from(const MeshView& input, const TopologyOptions& opti
         std::copy(lists.begin() + offsets[n], lists.begin() + offsets[n + 1],
                   topology.vertex_corners_.begin() + topology.corner_offsets_[order[n]]);
     });
+    topology.first_use_offsets_ = std::move(offsets);
     topology.first_use_block_min_ = std::move(renumbered_bounds.min_vertex);
     topology.first_use_block_max_ = std::move(renumbered_bounds.max_vertex);
   }

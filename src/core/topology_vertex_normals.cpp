@@ -68,13 +68,14 @@ float exact_magnitude(const Topology& topology, const MeshView& mesh, Weighting 
   return total;
 }
 
-// Normalises sums (numbered as `summed`; vertex_of(n) is the Topology vertex of sums[n]) with the
-// bound of the top of this file, and the undecided vertices with their exact length sums, as
-// finish_vertex_normals would. Returns false, with sums unusable, when too many are undecided.
+// Normalises sums (numbered as `summed`, whose vertex n has offsets[n + 1] - offsets[n] corners;
+// vertex_of(n) is its Topology vertex) with the bound of the top of this file, and the
+// undecided vertices with their exact length sums, as finish_vertex_normals would. Returns
+// false, with sums unusable, when too many are undecided.
 template <typename VertexOf>
 bool finish_with_bound(const Topology& topology, const MeshView& mesh, const MeshView& summed,
-                       const VertexOf& vertex_of, Weighting weighting, float scale, float largest, std::span<Vec3> sums,
-                       Diagnostics& diagnostics, BoundReport& report) {
+                       const std::uint32_t* offsets, const VertexOf& vertex_of, Weighting weighting, float scale,
+                       float largest, std::span<Vec3> sums, Diagnostics& diagnostics, BoundReport& report) {
   const std::size_t count = sums.size();
   const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(count);
   struct Counts {
@@ -87,13 +88,12 @@ bool finish_with_bound(const Topology& topology, const MeshView& mesh, const Mes
       [&](const tbb::blocked_range<std::size_t>& range, Counts c) {
         float* __restrict sum = &sums[0].x;
         std::uint8_t* __restrict open = undecided.get();
-        const std::uint32_t* __restrict offsets = topology.corner_offsets().data();
+        const std::uint32_t* __restrict corner_offsets = offsets;
         const float limit = bound_factor * largest;
         const std::size_t end = range.end();  // the byte stores below could alias range
         std::uint32_t unused = 0, undecided_here = 0;
         for (std::size_t n = range.begin(); n < end; ++n) {
-          const std::size_t v = vertex_of(n);
-          const std::uint32_t corners = offsets[v + 1] - offsets[v];
+          const std::uint32_t corners = corner_offsets[n + 1] - corner_offsets[n];
           const float x = sum[3 * n], y = sum[3 * n + 1], z = sum[3 * n + 2];
           const float sum_length = std::sqrt(x * x + y * y + z * z);
           const bool none = corners == 0;  // no term: the sum stayed zero, so does the normal
@@ -153,13 +153,13 @@ bool finish_with_bound(const Topology& topology, const MeshView& mesh, const Mes
 // renumbered copy with vertex_of mapping back), into out in summed's numbering.
 template <typename VertexOf>
 Diagnostics bounded_normals(const Topology& topology, const MeshView& mesh, const MeshView& summed,
-                            const BlockBounds& bounds, const VertexOf& vertex_of, Weighting weighting, float scale,
-                            std::span<Vec3> out, BoundReport& report) {
+                            const BlockBounds& bounds, const std::uint32_t* offsets, const VertexOf& vertex_of,
+                            Weighting weighting, float scale, std::span<Vec3> out, BoundReport& report) {
   Diagnostics diagnostics;
   const SumResult sums = accumulate_vertex_sums(summed, bounds, weighting, scale, out, {});
   diagnostics.degenerate_faces = sums.degenerate_faces;
-  if (finish_with_bound(topology, mesh, summed, vertex_of, weighting, scale, sums.largest_term, out, diagnostics,
-                        report))
+  if (finish_with_bound(topology, mesh, summed, offsets, vertex_of, weighting, scale, sums.largest_term, out,
+                        diagnostics, report))
     return diagnostics;
   report.redone = true;
   return normals_in_given_order(summed, bounds, weighting, scale, out);
@@ -177,7 +177,8 @@ Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const 
   if (topology.first_use_order().empty()) {
     const BlockBounds bounds = block_bounds(topology.block_min_vertex(), topology.block_max_vertex());
     auto same = [](std::size_t n) { return n; };
-    diagnostics = bounded_normals(topology, mesh, mesh, bounds, same, weighting, scale, out, r);
+    diagnostics =
+        bounded_normals(topology, mesh, mesh, bounds, topology.corner_offsets().data(), same, weighting, scale, out, r);
   } else {
     const std::span<const std::uint32_t> order = topology.first_use_order();
     auto original = [order](std::size_t n) { return std::size_t(order[n]); };
@@ -185,7 +186,8 @@ Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const 
         mesh, order, topology.first_use_indices(),
         block_bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex()), out,
         [&](const MeshView& summed, const BlockBounds& bounds, std::span<Vec3> o) {
-          return bounded_normals(topology, mesh, summed, bounds, original, weighting, scale, o, r);
+          return bounded_normals(topology, mesh, summed, bounds, topology.first_use_corner_offsets().data(), original,
+                                 weighting, scale, o, r);
         });
   }
   if (topology.welded()) {

@@ -138,6 +138,14 @@ TEST(VertexOrder, TopologyAndWeldPathsRenumberToo) {
   }
   EXPECT_EQ(wrong, 0u);
   EXPECT_EQ(topology.corner_offsets().back(), shuffled.indices.size());
+  // The corner counts in the renumbering are those of each renumbered vertex's original.
+  const auto first_use_offsets = topology.first_use_corner_offsets();
+  ASSERT_EQ(first_use_offsets.size(), shuffled.positions.size() + 1);
+  std::size_t wrong_counts = 0;
+  for (std::size_t n = 0; n + 1 < first_use_offsets.size(); ++n)
+    wrong_counts += first_use_offsets[n + 1] - first_use_offsets[n] !=
+                    topology.corners_of(topology.first_use_order()[n]).size();
+  EXPECT_EQ(wrong_counts, 0u);
   std::vector<Vec3> reused(direct.size());
   vertex_normals(topology, shuffled.positions, reused);
   for (std::size_t v = 0; v < direct.size(); ++v) mapped[v] = reused[new_of_old[v]];

@@ -7,9 +7,9 @@
 // only the largest term length L of the mesh. The k lengths are each at most L, and their float
 // sum is below 2 k L for k <= 2^20 (recursive summation of k nonnegative terms rounds up by at
 // most (1 + 2^-24)^k); so a vertex with |sum| > 2 * 1e-4 * k * L cannot be cancelled, and gets
-// sum / |sum| as it would from scratch. Only the others -- unused, isolated and cancelled
-// vertices, and those whose terms are about 5000 times shorter than the mesh's longest -- add
-// up their term lengths exactly, over their corners in the Topology's lists (ascending corner
+// sum / |sum| as it would from scratch (a vertex without corners keeps its zero sum: isolated).
+// Only the others -- isolated and cancelled vertices, and those whose terms are about 5000
+// times shorter than the mesh's longest -- add up their term lengths exactly, over their corners in the Topology's lists (ascending corner
 // order, the order the scatter adds them) with the scatter's own term function, and take the
 // from-scratch decision. Same terms, same order, same decision: the result is bitwise that of
 // nk::vertex_normals. When more than a quarter of the vertices stay undecided (a mesh of

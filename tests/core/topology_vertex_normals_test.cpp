@@ -58,9 +58,8 @@ detail::BoundReport expect_same_as_fresh(const Mesh& m, Weighting w, bool weld =
   NormalOptions options;
   options.weighting = w;
   options.weld = weld;
-  Diagnostics fresh_counts;
   std::vector<Vec3> fresh(m.positions.size()), reused(m.positions.size());
-  fresh_counts = vertex_normals(m.view(), fresh, options);
+  const Diagnostics fresh_counts = vertex_normals(m.view(), fresh, options);
   const Topology topology = Topology::build(m.view(), {.weld = weld});
   detail::BoundReport report;
   const float scale = detail::position_scale(m.positions);

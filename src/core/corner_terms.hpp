@@ -206,4 +206,21 @@ decltype(auto) dispatch(Weighting weighting, F&& f) {
   return f.template operator()<Weighting::Angle>();
 }
 
+// The terms of any face with `size` >= 3 corners: triangle_terms for a triangle, polygon_terms
+// otherwise. Every polygon-mesh path (the scatter, the fan grouping, the Topology path's exact
+// length sums) evaluates faces through this one function, so they get the same bits.
+template <typename Position>
+inline bool face_terms(Weighting weighting, std::size_t size, const Position& position, float scale, Vec3& direction,
+                       float& direction_length, float* weights) {
+  if (size != 3) return polygon_terms(weighting, size, position, scale, direction, direction_length, weights);
+  FaceTerms<3> t;
+  const bool ok = dispatch(weighting, [&]<Weighting W>() {
+    return triangle_terms<W>(position(0), position(1), position(2), scale, t);
+  });
+  if (!ok) return false;
+  direction = t.direction, direction_length = t.direction_length;
+  weights[0] = t.weight[0], weights[1] = t.weight[1], weights[2] = t.weight[2];
+  return true;
+}
+
 }  // namespace nk::detail

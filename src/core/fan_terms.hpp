@@ -59,15 +59,7 @@ struct PolygonEvaluator {
     const std::uint32_t* corner = mesh.indices.data() + mesh.face_begin(f);
     const std::size_t size = mesh.face_size(f);
     auto position = [&](std::size_t k) { return mesh.positions[corner[k]]; };
-    if (size != 3) return polygon_terms(weighting, size, position, scale, direction, length, weights);
-    FaceTerms<3> t;
-    const bool ok = dispatch(weighting, [&]<Weighting V>() {
-      return triangle_terms<V>(position(0), position(1), position(2), scale, t);
-    });
-    if (!ok) return false;
-    direction = t.direction, length = t.direction_length;
-    weights[0] = t.weight[0], weights[1] = t.weight[1], weights[2] = t.weight[2];
-    return true;
+    return face_terms(weighting, size, position, scale, direction, length, weights);
   }
 };
 

@@ -9,10 +9,10 @@
 // most (1 + 2^-24)^k); so a vertex with |sum| > 2 * 1e-4 * k * L cannot be cancelled, and gets
 // sum / |sum| as it would from scratch (a vertex without corners keeps its zero sum: isolated).
 // Only the others -- isolated and cancelled vertices, and those whose terms are about 5000
-// times shorter than the mesh's longest -- add up their term lengths exactly, over their corners in the Topology's lists (ascending corner
-// order, the order the scatter adds them) with the scatter's own term function, and take the
-// from-scratch decision. Same terms, same order, same decision: the result is bitwise that of
-// nk::vertex_normals. When more than a quarter of the vertices stay undecided (a mesh of
+// times shorter than the mesh's longest -- add up their term lengths exactly, over their
+// corners in the Topology's lists (ascending corner order, the order the scatter adds them)
+// with the scatter's own term function, and take the from-scratch decision. Same terms, same
+// order, same decision: the result is bitwise that of nk::vertex_normals. When more than a quarter of the vertices stay undecided (a mesh of
 // degenerate faces, or term lengths spread over four orders of magnitude), the sums are redone
 // with their magnitudes instead, which costs less than that many exact sums.
 #include <string>
@@ -40,7 +40,7 @@ constexpr float bound_factor = 2 * cancellation_threshold;
 constexpr std::size_t undecided_share = 4;
 
 // The sum of the lengths of v's terms, as the scatter sums them (vertex_normals.cpp): over v's
-// corners in ascending order, each face's terms from triangle_terms or polygon_terms.
+// corners in ascending order, each face's terms from face_terms (corner_terms.hpp).
 float exact_magnitude(const Topology& topology, const MeshView& mesh, Weighting weighting, float scale, std::uint32_t v,
                       std::vector<float>& weights) {
   float total = 0;
@@ -49,21 +49,11 @@ float exact_magnitude(const Topology& topology, const MeshView& mesh, Weighting 
     const std::size_t begin = mesh.face_begin(f), size = mesh.face_size(f);
     const std::uint32_t* corner = mesh.indices.data() + begin;
     auto position = [&](std::size_t k) { return mesh.positions[corner[k]]; };
-    float direction_length = 0, weight = 0;
-    bool usable = false;
-    if (size == 3) {
-      FaceTerms<3> terms;
-      usable = dispatch(weighting, [&]<Weighting W>() {
-        return triangle_terms<W>(position(0), position(1), position(2), scale, terms);
-      });
-      direction_length = terms.direction_length, weight = terms.weight[c - begin];
-    } else {
-      weights.resize(size);
-      Vec3 direction;
-      usable = polygon_terms(weighting, size, position, scale, direction, direction_length, weights.data());
-      weight = weights[c - begin];
-    }
-    if (usable) total += direction_length * weight;
+    weights.resize(size);
+    Vec3 direction;
+    float direction_length = 0;
+    if (face_terms(weighting, size, position, scale, direction, direction_length, weights.data()))
+      total += direction_length * weights[c - begin];
   }
   return total;
 }

@@ -140,18 +140,7 @@ void accumulate_polygons(const MeshView& mesh, const BlockBounds& bounds, Weight
       weights.resize(size);
       Vec3 direction;
       float direction_length = 0;
-      bool ok = false;
-      if (size == 3) {
-        FaceTerms<3> terms;
-        ok = dispatch(weighting, [&]<Weighting W>() {
-          return triangle_terms<W>(position(0), position(1), position(2), scale, terms);
-        });
-        direction = terms.direction, direction_length = terms.direction_length;
-        std::copy(terms.weight, terms.weight + 3, weights.begin());
-      } else {
-        ok = polygon_terms(weighting, size, position, scale, direction, direction_length, weights.data());
-      }
-      if (!ok) {
+      if (!face_terms(weighting, size, position, scale, direction, direction_length, weights.data())) {
         if (corner[0] >= first && corner[0] < end) ++degenerate;
         continue;
       }

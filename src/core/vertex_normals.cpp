@@ -66,6 +66,29 @@ void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices
                              std::size_t face_end, bool inside, float scale, std::uint32_t first, std::uint32_t end,
                              SumTarget& shared_target, std::size_t& degenerate) {
   SumTarget target = shared_target;  // a local copy stays in registers: stores to sums cannot alias it
+  if constexpr (W == Weighting::Area && !Magnitudes) {
+    // Area terms are the face vectors N themselves, and only the largest |N| is wanted: keep the
+    // largest |N|^2 and take one square root at the end (sqrt is monotonic and correctly
+    // rounded, so that is the same float) instead of one per face: 10% of the Topology path's
+    // time on one thread (measured on the 5.2 M sphere, docs/benchmarks.md).
+    float largest_squared = target.largest * target.largest;
+    for (std::size_t f = face_begin; f < face_end; ++f) {
+      const std::uint32_t* v = indices + 3 * f;
+      if (!inside && !touches(v, first, end)) continue;
+      const Vec3 p0 = positions[v[0]];
+      const Vec3 normal = cross((positions[v[1]] - p0) * scale, (positions[v[2]] - p0) * scale);
+      const float squared = dot(normal, normal);
+      if (!(squared > 0)) {  // triangle_terms' test: sqrt(x) > 0 exactly when x > 0
+        if (v[0] >= first && v[0] < end) ++degenerate;
+        continue;
+      }
+      largest_squared = std::max(largest_squared, squared);
+      for (int k = 0; k < 3; ++k)
+        if (inside || (v[k] >= first && v[k] < end)) target.sums[v[k]] += normal;
+    }
+    shared_target.largest = std::max(shared_target.largest, std::sqrt(largest_squared));
+    return;
+  }
   for (std::size_t f = face_begin; f < face_end; ++f) {
     const std::uint32_t* v = indices + 3 * f;
     if (!inside && !touches(v, first, end)) continue;

@@ -85,7 +85,7 @@ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DNK_BUILD_BENCH=ON -DNK
 # Each target on its own, so that one that does not compile (normalkit's core while it is being
 # written, say) leaves the others usable.
 for target in nk_peer_meshes nk_peer_floor nk_peer_report nk_peer_normalkit nk_peer_openmesh nk_peer_cgal \
-  nk_peer_open3d nk_peer_open3d_file nk_peer_assimp normalkit; do
+  nk_peer_open3d nk_peer_open3d_file nk_peer_assimp nk_peer_igl_style normalkit; do
   cmake --build "$build" --target "$target" -j 2 >>"$log" 2>&1 || say "target $target did not build"
 done
 [[ -x $peers/nk_peer_meshes && -x $peers/nk_peer_report ]] || { say "the mesh maker or the report did not build"; exit 2; }
@@ -174,6 +174,7 @@ run "OpenMesh" 600 "$peers/nk_peer_openmesh" --runs "$runs" "${meshes[@]}"
 run "CGAL" 900 "$peers/nk_peer_cgal" --runs "$runs" "${meshes[@]}"
 run "assimp" 900 "$peers/nk_peer_assimp" --runs "$runs" --soup-max-triangles 1500000 \
   --indexed-max-triangles 6000000 "${meshes[@]}"
+run "libigl-style" 600 "$peers/nk_peer_igl_style" --runs "$runs" "${meshes[@]}"
 if [[ -f $node_dir/three_peer.mjs && -d $node_dir/node_modules/three ]]; then
   run "three.js" 900 node --max-old-space-size=16384 "$node_dir/three_peer.mjs" --runs "$runs" \
     --creased-max-triangles 6000000 "${meshes[@]}"

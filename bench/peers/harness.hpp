@@ -141,7 +141,8 @@ inline Arguments parse_arguments(int argc, char** argv) {
 
 // A sum of the output, printed to stderr, so that no compiler can drop a computation whose
 // result is never read, and so that a run that produced garbage shows it.
-inline double checksum(const float* values, std::size_t count) {
+template <typename Real>
+inline double checksum(const Real* values, std::size_t count) {
   double sum = 0;
   for (std::size_t i = 0; i < count; ++i) sum += std::fabs(double(values[i]));
   return sum;

@@ -55,7 +55,8 @@ std::uint16_t load_u16_le(const char* from) {
   if constexpr (std::endian::native == std::endian::big) value = __builtin_bswap16(value);
   return value;
 }
-float load_float_le(const char* from) { return std::bit_cast<float>(load_u32_le(from)); }
+// Only the big-endian branch of read_binary calls it (clang notes it as unused elsewhere).
+[[maybe_unused]] float load_float_le(const char* from) { return std::bit_cast<float>(load_u32_le(from)); }
 
 void store_u32_le(char* to, std::uint32_t value) {
   if constexpr (std::endian::native == std::endian::big) value = __builtin_bswap32(value);

@@ -2,7 +2,6 @@
 // --sharp-edges, --weighted-normal write split vertices; --orient repairs winding; --weld with
 // --weld-tolerance welds first; and each bad input or bad flag gives its exit code and message.
 #include <array>
-#include <cstdio>
 #include <fstream>
 
 #include <gmock/gmock.h>
@@ -11,30 +10,16 @@
 #include "normalkit/corners.hpp"
 #include "normalkit/io.hpp"
 #include "normalkit/split.hpp"
+#include "cli_run.hpp"
 #include "test_support.hpp"
 
 namespace {
 
 using ::testing::HasSubstr;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr, merged
-};
-
-CliRun run_cli(const std::string& arguments) {
-  const std::string command = std::string(NK_CLI) + " " + arguments + " 2>&1";
-  CliRun run;
-  std::FILE* pipe = ::popen(command.c_str(), "r");
-  std::array<char, 4096> buffer{};
-  std::size_t got = 0;
-  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), got);
-  const int status = ::pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
-
-void write_text(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
+using nk::test::CliRun;
+using nk::test::run_cli;
+using nk::test::write_text;
 
 // The unit cube, counter-clockwise seen from outside, as OBJ text: quads, or their triangles.
 const char* cube_vertices = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n";

@@ -25,14 +25,7 @@ using Indices = std::vector<std::uint32_t>;
 using Flags = std::vector<std::uint8_t>;
 using Edge = std::array<std::uint32_t, 2>;
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using nk::test::error_of;
 
 // Unit cube as 6 quads, counter-clockwise seen from outside.
 Mesh cube_quads() {

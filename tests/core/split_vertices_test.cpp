@@ -23,14 +23,7 @@ namespace {
 
 using Indices = std::vector<std::uint32_t>;
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using nk::test::error_of;
 
 // Unit cube as 6 quads, counter-clockwise seen from outside.
 Mesh cube_quads() {

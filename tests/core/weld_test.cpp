@@ -15,14 +15,7 @@ namespace {
 
 using Indices = std::vector<std::uint32_t>;
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using nk::test::error_of;
 
 // The 12 triangles of the unit cube as a soup: 36 corners, each corner position stored again.
 std::vector<Vec3> cube_soup() {

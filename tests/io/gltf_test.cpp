@@ -217,14 +217,7 @@ std::vector<double> accessor_values(const Glb& glb, int index) {
   return values;
 }
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "no error";
-}
+using nk::test::error_of;
 
 const std::vector<std::string> real_files = {"AnimatedMorphCube.glb", "MultiUVTest.glb", "NormalTangentMirrorTest.glb",
                                              "Primitives.glb", "TangentFaces.glb"};

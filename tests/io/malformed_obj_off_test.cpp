@@ -12,14 +12,7 @@
 namespace nk {
 namespace {
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using nk::test::error_of;
 
 std::string obj_error(const std::string& text) { return error_of([&] { read_obj(text, "test.obj"); }); }
 std::string off_error(const std::string& text) { return error_of([&] { read_off(text, "test.off"); }); }

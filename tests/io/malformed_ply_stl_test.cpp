@@ -18,14 +18,7 @@
 namespace nk {
 namespace {
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using nk::test::error_of;
 
 std::string ply_error(const std::string& bytes) {
   return error_of([&] { read_ply(bytes, "bad.ply"); });

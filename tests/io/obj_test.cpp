@@ -45,14 +45,7 @@ std::string written_obj(const Mesh& mesh) {
   return file_text(path);
 }
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using nk::test::error_of;
 
 // ---- field-by-field mesh comparison, floats bit for bit
 

@@ -55,14 +55,7 @@ std::string file_text(const std::filesystem::path& path) {
   return text.str();
 }
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using nk::test::error_of;
 
 std::string written(const Mesh& mesh, PlyEncoding encoding = PlyEncoding::SameAsInput) {
   const std::filesystem::path path = test::temp_dir("ply-write") / "mesh.ply";

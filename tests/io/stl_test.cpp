@@ -53,14 +53,7 @@ std::string written(const Mesh& mesh, bool ascii) {
   return file_text(path);
 }
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
+using nk::test::error_of;
 
 // Two triangles sharing the edge (1,0,0)-(0,1,0), the second with attribute 7.
 const std::vector<Triangle> two_triangles = {

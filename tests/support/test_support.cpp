@@ -4,10 +4,21 @@
 
 #include <cmath>
 
+#include "normalkit/error.hpp"
+
 namespace nk::test {
 
 std::filesystem::path shared_data(const std::string& relative) { return std::filesystem::path(NK_SHARED_DATA) / relative; }
 bool have_shared_data() { return std::filesystem::exists(NK_SHARED_DATA); }
+
+std::string error_of(const std::function<void()>& action) {
+  try {
+    action();
+  } catch (const Error& error) {
+    return error.what();
+  }
+  return "(no error)";
+}
 
 double angle_degrees(const Vec3& a, const Vec3& b) {
   const double cx = double(a.y) * b.z - double(a.z) * b.y;

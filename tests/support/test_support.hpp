@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,9 @@ bool have_shared_data();
 
 // Angle between two vectors in degrees (0 when both are zero).
 double angle_degrees(const Vec3& a, const Vec3& b);
+
+// The message of the nk::Error that `action` throws, or "(no error)" when it throws none.
+std::string error_of(const std::function<void()>& action);
 
 // A fresh empty folder under the build tree's temp area, removed by the caller if wanted.
 std::filesystem::path temp_dir(const std::string& name);

@@ -11,7 +11,7 @@ packages=(
   libcgal-dev       # CGAL 5.5 (header-only; pulls GMP/MPFR)
   libopen3d-dev     # Open3D 0.16 (C++ API)
   libassimp-dev     # assimp 5.2
-  libeigen3-dev     # CGAL's and Open3D's CMake packages look for it
+  libeigen3-dev     # CGAL's and Open3D's CMake packages look for it; the libigl-style peer is written in it
   nodejs npm        # three.js runs under node
   time              # /usr/bin/time -v for the file-to-file peak memory
   libbenchmark-dev libtbb-dev

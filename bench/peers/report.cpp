@@ -261,6 +261,12 @@ int main(int argc, char** argv) {
       if (!corner) continue;
       for (const Row& r : rows) {
         if (r.mesh != m || !std::isfinite(r.median_ms) || r.weighting.find("crease 30") == std::string::npos) continue;
+        if (starts(r.library, "libigl-style")) {  // measured beside: the issue sets no target for it
+          std::printf("| corner normals at 30° beside %s %s (%s) | %s (%s ÷ %s ms) | stated |\n", r.library.c_str(),
+                      r.method.c_str(), m.c_str(), ratio(r.median_ms / corner->median_ms).c_str(),
+                      ms(r.median_ms).c_str(), ms(corner->median_ms).c_str());
+          continue;
+        }
         if (!starts(r.library, "three.js") && !starts(r.library, "assimp")) continue;
         target_line("corner normals at 30° ≥ 20× faster than " + r.library + " " + r.method + " (" + m + ")",
              r.median_ms / corner->median_ms, 20, true,

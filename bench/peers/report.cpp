@@ -268,9 +268,11 @@ int main(int argc, char** argv) {
           continue;
         }
         if (!starts(r.library, "three.js") && !starts(r.library, "assimp")) continue;
+        // Appended rather than "(" + ms(...): GCC 12 warns falsely (-Wrestrict) on the latter here.
+        std::string how = "(";
+        how += ms(r.median_ms) + " ÷ " + ms(corner->median_ms) + " ms)";
         target_line("corner normals at 30° ≥ 20× faster than " + r.library + " " + r.method + " (" + m + ")",
-             r.median_ms / corner->median_ms, 20, true,
-             "(" + ms(r.median_ms) + " ÷ " + ms(corner->median_ms) + " ms)");
+                    r.median_ms / corner->median_ms, 20, true, how);
       }
     }
   }

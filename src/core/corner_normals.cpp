@@ -26,12 +26,12 @@ namespace {
 // face (first in corner order on ties), else sum / |sum|.
 Vec3 finish_fan(const FanScratch& s, std::uint32_t r, Vec3 sum, float total, FanCounts& counts) {
   ++counts.fans;
-  const float sum_length = length(sum);
-  if (!(total > 0)) {
+  const SumDecision d = decide_sum(length(sum), total);
+  if (d.isolated) {
     ++counts.isolated;
     return {};
   }
-  if (!(sum_length > cancellation_threshold * total)) {
+  if (d.cancelled) {
     ++counts.cancelled;
     float best = -1;
     Vec3 normal;
@@ -43,7 +43,7 @@ Vec3 finish_fan(const FanScratch& s, std::uint32_t r, Vec3 sum, float total, Fan
     }
     return normal;
   }
-  return sum * (1.0f / sum_length);
+  return sum * d.factor;
 }
 
 // The fan normals of one vertex, left at each fan's root slot in scratch.sums.

@@ -23,6 +23,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include "normalkit/mesh.hpp"
@@ -189,6 +190,22 @@ inline bool polygon_terms(Weighting weighting, std::size_t corner_count, const P
   for (std::size_t k = 0; k < corner_count; ++k)
     weights[k] = polygon_corner_weight(weighting, corner_count, k, position, newell, scale);
   return true;
+}
+
+// The decision every path takes on a finished sum of terms (docs/normals.md, Degenerate but
+// valid input), from |sum| and `total`, the sum of the terms' lengths: no term of nonzero
+// length (isolated), |sum| <= cancellation_threshold * total (cancelled), or else the unit
+// normal sum * factor. Vertex normals, the Topology path's exact pass and corner fans all
+// decide here, which is what makes their results bitwise the same. Branch-free, so that loops
+// over plain floats that call it still vectorise.
+struct SumDecision {
+  std::uint32_t isolated, cancelled;  // 0 or 1; 32-bit like the float lanes of such loops
+  float factor;                       // 1 / |sum|, or 0 when isolated or cancelled
+};
+inline SumDecision decide_sum(float sum_length, float total) {
+  const bool isolated = !(total > 0);
+  const bool cancelled = !isolated & !(sum_length > cancellation_threshold * total);
+  return {isolated, cancelled, (isolated | cancelled) ? 0.0f : 1.0f / sum_length};
 }
 
 // Calls f.template operator()<W>() with the weighting as a compile-time constant.

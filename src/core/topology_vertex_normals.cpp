@@ -120,15 +120,13 @@ bool finish_with_bound(const Topology& topology, const MeshView& mesh, const Mes
     for (std::size_t n = r.begin(); n < r.end(); ++n) {
       if (!undecided[n]) continue;
       const float total = exact_magnitude(topology, mesh, weighting, scale, std::uint32_t(vertex_of(n)), e.weights);
-      // finish_vertex_normals' decision, expression for expression.
+      // finish_vertex_normals' decision.
       const Vec3 sum = sums[n];
-      const float sum_length = std::sqrt(sum.x * sum.x + sum.y * sum.y + sum.z * sum.z);
-      const bool no_face = !(total > 0);
-      const bool cancels = !no_face && !(sum_length > cancellation_threshold * total);
-      sums[n] = sum * ((no_face || cancels) ? 0.0f : 1.0f / sum_length);
-      e.isolated += no_face;
-      e.cancelled += cancels;
-      cancelled[n] = cancels;
+      const SumDecision d = decide_sum(std::sqrt(sum.x * sum.x + sum.y * sum.y + sum.z * sum.z), total);
+      sums[n] = sum * d.factor;
+      e.isolated += d.isolated;
+      e.cancelled += d.cancelled;
+      cancelled[n] = d.cancelled != 0;
     }
   });
   for (const Exact& e : exact) {

@@ -252,14 +252,12 @@ void finish_vertex_normals(const MeshView& mesh, Weighting weighting, float scal
           const float total = magnitude[v];
           const float x = sum[3 * v], y = sum[3 * v + 1], z = sum[3 * v + 2];
           const float sum_length = std::sqrt(x * x + y * y + z * z);
-          const bool no_face = !(total > 0);
-          const bool cancels = !no_face & !(sum_length > cancellation_threshold * total);
-          const float factor = (no_face | cancels) ? 0.0f : 1.0f / sum_length;  // sums are finite
-          sum[3 * v] = x * factor;
-          sum[3 * v + 1] = y * factor;
-          sum[3 * v + 2] = z * factor;
-          isolated += no_face;
-          cancelled += cancels;
+          const SumDecision d = decide_sum(sum_length, total);  // sums are finite
+          sum[3 * v] = x * d.factor;
+          sum[3 * v + 1] = y * d.factor;
+          sum[3 * v + 2] = z * d.factor;
+          isolated += d.isolated;
+          cancelled += d.cancelled;
         }
         c.isolated += isolated, c.cancelled += cancelled;
         return c;

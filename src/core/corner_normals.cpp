@@ -15,6 +15,7 @@
 #include "fan_terms.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/topology.hpp"
+#include "closed_fans.hpp"
 #include "one_fan_vertices.hpp"
 #include "smooth_fans.hpp"
 
@@ -90,16 +91,9 @@ void count_fans(const FanScratch& s, FanCounts& counts) {
 
 }  // namespace
 
-// Both public functions: fans always, normals when `normals` is not empty, fan ids when
-// `fan_of_corner` is not empty.
-CornerDiagnostics corner_pass(const Topology& topology, std::span<const Vec3> positions, Weighting weighting,
-                              const CornerOptions& options, std::span<Vec3> normals,
-                              std::span<std::uint32_t> fan_of_corner, bool shortcut) {
-  check_position_count(positions.size(), topology.vertex_count());
-  const float scale = check_positions(positions);
-  const SharpRules rules = prepare_sharp_rules(options.sharp, topology);
-  const MeshView mesh = topology.view(positions);
-
+FanCounts group_vertices(const Topology& topology, std::span<const Vec3> positions, Weighting weighting, float scale,
+                         const SharpRules& rules, std::span<Vec3> normals, std::span<std::uint32_t> fan_of_corner,
+                         bool all, std::span<const std::uint32_t> only) {
   auto per_vertex = [&](std::uint32_t v, FanScratch& s, FanCounts& c) {
     group_fans(v, rules, s, c);
     if (!normals.empty()) {
@@ -111,29 +105,43 @@ CornerDiagnostics corner_pass(const Topology& topology, std::span<const Vec3> po
     if (!fan_of_corner.empty())
       for (std::size_t i = 0; i < s.size(); ++i) fan_of_corner[s.slots[i].corner] = s.slots[s.root[i]].corner;
   };
+  return with_evaluator(topology.view(positions), weighting, scale, [&](const auto& evaluate) {
+    return for_vertices<FanScratch>(topology, evaluate, rules.crease, all, only, per_vertex);
+  });
+}
+
+CornerDiagnostics corner_diagnostics(const FanCounts& counts, const SharpRules& rules, std::size_t welded_vertices,
+                                     bool strict) {
+  CornerDiagnostics diagnostics;
+  report(counts, rules, diagnostics);
+  diagnostics.welded_vertices = welded_vertices;
+  if (strict && diagnostics.total() != 0)
+    throw Error("strict: " + std::to_string(diagnostics.degenerate_faces) + " degenerate faces, " +
+                std::to_string(diagnostics.isolated_fans) + " fans of zero-area faces only, " +
+                std::to_string(diagnostics.cancelled_fans) + " fans whose normal sum cancels");
+  return diagnostics;
+}
+
+// Both public functions: fans always, normals when `normals` is not empty, fan ids when
+// `fan_of_corner` is not empty.
+CornerDiagnostics corner_pass(const Topology& topology, std::span<const Vec3> positions, Weighting weighting,
+                              const CornerOptions& options, std::span<Vec3> normals,
+                              std::span<std::uint32_t> fan_of_corner, bool shortcut) {
+  check_position_count(positions.size(), topology.vertex_count());
+  const float scale = check_positions(positions);
+  const SharpRules rules = prepare_sharp_rules(options.sharp, topology);
   FanCounts counts;
   if (shortcut && one_fan_shortcut_applies(rules)) {
     // Most vertices are one fan: they get their vertex normal without grouping
     // (one_fan_vertices.hpp); the grouping decides the rest.
     const OneFanResult done = one_fan_shortcut(topology, positions, scale, weighting, rules, normals, fan_of_corner);
-    counts = with_evaluator(mesh, weighting, scale, [&](const auto& evaluate) {
-      return for_vertices<FanScratch>(topology, evaluate, rules.crease, false, done.grouped, per_vertex);
-    });
+    counts = group_vertices(topology, positions, weighting, scale, rules, normals, fan_of_corner, false, done.grouped);
     counts.fans += done.fans;
     counts.edges.boundary += done.boundary_edges;
   } else {
-    counts = with_evaluator(mesh, weighting, scale, [&](const auto& evaluate) {
-      return for_each_vertex<FanScratch>(topology, evaluate, rules.crease, per_vertex);
-    });
+    counts = group_vertices(topology, positions, weighting, scale, rules, normals, fan_of_corner, true, {});
   }
-  CornerDiagnostics diagnostics;
-  report(counts, rules, diagnostics);
-  diagnostics.welded_vertices = topology.welded_vertices();
-  if (options.strict && diagnostics.total() != 0)
-    throw Error("strict: " + std::to_string(diagnostics.degenerate_faces) + " degenerate faces, " +
-                std::to_string(diagnostics.isolated_fans) + " fans of zero-area faces only, " +
-                std::to_string(diagnostics.cancelled_fans) + " fans whose normal sum cancels");
-  return diagnostics;
+  return corner_diagnostics(counts, rules, topology.welded_vertices(), options.strict);
 }
 }  // namespace nk::detail
 
@@ -146,6 +154,7 @@ CornerDiagnostics corner_normals(const Topology& topology, std::span<const Vec3>
 }
 
 CornerDiagnostics corner_normals(const MeshView& mesh, std::span<Vec3> out, const CornerOptions& options) {
+  if (const auto done = detail::corner_normals_without_topology(mesh, out, options)) return *done;
   const Topology topology = Topology::build_borrowing(mesh, {.weld = options.weld});
   return corner_normals(topology, mesh.positions, out, options);
 }

@@ -161,12 +161,15 @@ double crease_radians(const SharpRules& rules) {
   return std::atan2(double(rules.crease_sin), double(rules.crease_cos));
 }
 
-// cos of the cone half-angle of the top of one_fan_vertices.hpp.
-float cone_cos(const SharpRules& rules) {
+}  // namespace
+
+float one_fan_cone_cos(const SharpRules& rules) {
   const double cone =
       rules.crease ? std::min(crease_radians(rules) / 2 - cone_margin_radians, max_cone_radians) : max_cone_radians;
   return float(std::cos(cone));
 }
+
+namespace {
 
 void mark(std::uint8_t& flag) {
   std::atomic_ref<std::uint8_t> f(flag);
@@ -313,7 +316,7 @@ OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> po
 
   const FacePass pass{topology.view(positions),
                       scale,
-                      cone_cos(rules) * cone_cos(rules),
+                      one_fan_cone_cos(rules) * one_fan_cone_cos(rules),
                       rules.flat_faces.empty() ? nullptr : rules.flat_faces.data(),
                       axis,
                       topology.corner_offsets().data(),

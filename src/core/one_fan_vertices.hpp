@@ -64,6 +64,9 @@ struct OneFanResult {
 // Whether the rules allow the shortcut at all (crease thresholds under 1 degree do not).
 bool one_fan_shortcut_applies(const SharpRules& rules);
 
+// cos(c), c the half-angle of the cone at the top of this file.
+float one_fan_cone_cos(const SharpRules& rules);
+
 // Writes every corner as if its vertex were one fan: the vertex normal into `normals` and the
 // vertex's first corner into `fan_of_corner` (either may be empty), and returns the vertices
 // for which that is not certain (see the top of this file); their corners must be overwritten
@@ -71,6 +74,17 @@ bool one_fan_shortcut_applies(const SharpRules& rules);
 OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> positions, float scale,
                               Weighting weighting, const SharpRules& rules, std::span<Vec3> normals,
                               std::span<std::uint32_t> fan_of_corner);
+
+// Groups the vertices in `only` (ascending; every vertex instead when `all`), writes their
+// corners' normals and fan ids where those spans are not empty, and returns the counts.
+FanCounts group_vertices(const Topology& topology, std::span<const Vec3> positions, Weighting weighting, float scale,
+                         const SharpRules& rules, std::span<Vec3> normals, std::span<std::uint32_t> fan_of_corner,
+                         bool all, std::span<const std::uint32_t> only);
+
+// The public diagnostics of a corner call from its counts; nk::Error when `strict` and any
+// fan or face was degenerate.
+CornerDiagnostics corner_diagnostics(const FanCounts& counts, const SharpRules& rules, std::size_t welded_vertices,
+                                     bool strict);
 
 // corner_normals (normals not empty) and corner_fans (fan_of_corner not empty), with the
 // shortcut on or off: off is the plain grouping of every vertex, for the tests that check the

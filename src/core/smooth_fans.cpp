@@ -19,9 +19,14 @@ void check_per_face(std::size_t size, std::size_t faces, const char* what) {
 }  // namespace
 
 SharpRules prepare_sharp_rules(const SharpFeatures& sharp, const Topology& topology) {
+  return prepare_sharp_rules(sharp, topology.face_count(), topology.vertex_count(), topology.canonical());
+}
+
+SharpRules prepare_sharp_rules(const SharpFeatures& sharp, std::size_t faces, std::size_t vertices,
+                               std::span<const std::uint32_t> canonical) {
   SharpRules rules;
-  check_per_face(sharp.smoothing_groups.size(), topology.face_count(), "smoothing_groups");
-  check_per_face(sharp.flat_faces.size(), topology.face_count(), "flat_faces");
+  check_per_face(sharp.smoothing_groups.size(), faces, "smoothing_groups");
+  check_per_face(sharp.flat_faces.size(), faces, "flat_faces");
   rules.smoothing_groups = sharp.smoothing_groups;
   rules.flat_faces = sharp.flat_faces;
   rules.sharp_non_manifold = sharp.sharp_non_manifold;
@@ -41,13 +46,12 @@ SharpRules prepare_sharp_rules(const SharpFeatures& sharp, const Topology& topol
     }
   }
 
-  const auto canonical = topology.canonical();
   rules.listed.reserve(sharp.sharp_edges.size());
   for (std::size_t e = 0; e < sharp.sharp_edges.size(); ++e) {
     auto [a, b] = sharp.sharp_edges[e];
-    if (a >= topology.vertex_count() || b >= topology.vertex_count())
+    if (a >= vertices || b >= vertices)
       throw Error("sharp edge " + std::to_string(e) + " is {" + std::to_string(a) + ", " + std::to_string(b) +
-                  "}, but there are " + std::to_string(topology.vertex_count()) + " vertices");
+                  "}, but there are " + std::to_string(vertices) + " vertices");
     if (!canonical.empty()) a = canonical[a], b = canonical[b];
     rules.listed.push_back(edge_key(a, b));
   }

@@ -55,6 +55,10 @@ struct SharpRules {
 // nk::Error for spans of the wrong size, a crease angle that is negative or not finite, or a
 // listed edge with an index out of range. Listed vertices are mapped to canonical ones.
 SharpRules prepare_sharp_rules(const SharpFeatures& sharp, const Topology& topology);
+// The same for a mesh of `faces` faces and `vertices` vertices without a Topology; `canonical`
+// maps vertices to canonical ones (empty: not welded).
+SharpRules prepare_sharp_rules(const SharpFeatures& sharp, std::size_t faces, std::size_t vertices,
+                               std::span<const std::uint32_t> canonical);
 
 inline std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
   if (a > b) std::swap(a, b);

@@ -1,6 +1,8 @@
 // The corner-normal shortcut (src/core/one_fan_vertices.hpp): which vertices the indices make
 // one manifold fan, and that taking the shortcut changes no normal, no fan and no count
-// against grouping every vertex, on hand-made, generated and real meshes under every rule.
+// against grouping every vertex, on hand-made, generated and real meshes under every rule;
+// and the same for corner_normals from scratch, which certifies closed fans without a
+// Topology (src/core/closed_fans.hpp; its own cases are in closed_fans_test.cpp).
 #include <gtest/gtest.h>
 
 #include <array>
@@ -226,6 +228,12 @@ void expect_shortcut_changes_nothing(const Mesh& m, const CornerOptions& options
       detail::corner_pass(topology, m.positions, Weighting::Uniform, options, {}, slow_fans, false);
   expect_same_diagnostics(c, e, what + " fans");
   EXPECT_TRUE(fast_fans == slow_fans) << what;
+  // From scratch, without a Topology where that applies (closed_fans.hpp).
+  std::vector<Vec3> scratch(corners);
+  const CornerDiagnostics g = corner_normals(m.view(), scratch, options);
+  expect_same_diagnostics(g, b, what + " from scratch");
+  const std::size_t s = reference::first_difference(scratch, slow);
+  EXPECT_EQ(s, corners) << what << ": from scratch, first different corner " << s;
 }
 
 CornerOptions crease(std::optional<float> degrees, Weighting w = Weighting::Angle) {

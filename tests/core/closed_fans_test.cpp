@@ -1,0 +1,193 @@
+// corner_normals from scratch without a Topology (src/core/closed_fans.hpp): where the method
+// applies, and the configurations each of its tests exists for -- two closed fans at one
+// vertex (the angle sum), two open fans that tile the circle around it (the link sum), more
+// corners than the error bound allows -- each giving the grouping's answer, bitwise.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "../../src/core/closed_fans.hpp"
+#include "normalkit/corners.hpp"
+#include "normalkit/error.hpp"
+#include "normalkit/generate.hpp"
+#include "normalkit/normals.hpp"
+#include "normalkit/topology.hpp"
+#include "reference_normals.hpp"
+
+namespace nk {
+namespace {
+
+CornerOptions crease(float degrees, Weighting w = Weighting::Area) {
+  CornerOptions o;
+  o.weighting = w;
+  o.sharp.crease_angle_degrees = degrees;
+  return o;
+}
+
+// Runs the method; expects it to apply and to agree bitwise with the Topology path.
+detail::ClosedFanReport expect_agrees(const Mesh& m, const CornerOptions& options, const std::string& what) {
+  std::vector<Vec3> direct(m.indices.size());
+  detail::ClosedFanReport report;
+  const auto diagnostics = detail::corner_normals_without_topology(m.view(), direct, options, &report);
+  EXPECT_TRUE(diagnostics.has_value()) << what;
+  EXPECT_TRUE(report.applied) << what;
+  const Topology topology = Topology::build(m.view());
+  std::vector<Vec3> expected(m.indices.size());
+  const CornerDiagnostics e = corner_normals(topology, m.positions, expected, options);
+  EXPECT_EQ(reference::first_difference(direct, expected), direct.size()) << what;
+  if (diagnostics) {
+    EXPECT_EQ(diagnostics->fans, e.fans) << what;
+    EXPECT_EQ(diagnostics->edges.sharp, e.edges.sharp) << what;
+    EXPECT_EQ(diagnostics->edges.boundary, e.edges.boundary) << what;
+    EXPECT_EQ(diagnostics->degenerate_faces, e.degenerate_faces) << what;
+  }
+  return report;
+}
+
+// A ring of n triangles around vertex `center`, its outer vertices appended to m at `radius`
+// in the plane through the origin tilted by `tilt` degrees about the x axis.
+void add_ring(Mesh& m, std::uint32_t center, std::uint32_t n, float radius, double tilt) {
+  const auto first = std::uint32_t(m.positions.size());
+  const double t = tilt * std::numbers::pi / 180;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const double a = 2 * std::numbers::pi * i / n;
+    const double x = radius * std::cos(a), y = radius * std::sin(a);
+    m.positions.push_back({float(x), float(y * std::cos(t)), float(y * std::sin(t))});
+  }
+  for (std::uint32_t i = 0; i < n; ++i) m.indices.insert(m.indices.end(), {center, first + i, first + (i + 1) % n});
+}
+
+TEST(ClosedFans, ACleanClosedMeshNeedsNoGrouping) {
+  for (Weighting w : reference::all_weightings) {
+    const detail::ClosedFanReport r = expect_agrees(icosphere(4), crease(30, w), reference::weighting_label(w));
+    EXPECT_EQ(r.grouped, 0u) << reference::weighting_label(w);
+  }
+}
+
+// Open fans (a hole), a sharp edge and degenerate faces: those vertices are grouped.
+TEST(ClosedFans, OpenSharpAndDegenerateVerticesAreGrouped) {
+  Mesh m = icosphere(3);
+  m.indices.erase(m.indices.begin(), m.indices.begin() + 3);  // a hole: three open fans
+  const detail::ClosedFanReport open = expect_agrees(m, crease(30), "hole");
+  EXPECT_EQ(open.grouped, 3u);
+  m.positions[m.indices[30]] = m.positions[m.indices[31]];  // a collapsed face
+  const detail::ClosedFanReport collapsed = expect_agrees(m, crease(30), "collapsed");
+  EXPECT_GT(collapsed.grouped, open.grouped);
+  const detail::ClosedFanReport sharp = expect_agrees(icosphere(1), crease(10), "coarse sphere at 10 degrees");
+  EXPECT_EQ(sharp.grouped, icosphere(1).positions.size());  // 42 vertices, every edge sharp
+}
+
+// Every face at vertex v is within `degrees` of v's (area) vertex normal: the cone test of the
+// method (half the crease angle) passes there, so another test must group v.
+void expect_inside_cone(const Mesh& m, std::uint32_t v, double degrees) {
+  const Vec3 u = vertex_normals(m.view(), {.weighting = Weighting::Area})[v];
+  for (std::size_t f = 0; f < m.indices.size() / 3; ++f)
+    if (m.indices[3 * f] == v || m.indices[3 * f + 1] == v || m.indices[3 * f + 2] == v)
+      EXPECT_LT(reference::angle_deg(u, reference::face_normal(m.view(), f)), degrees) << "face " << f;
+}
+
+// Two closed fans at vertex 0, both within the cone (tilted +-5 degrees, crease 30): every
+// edge at 0 is manifold and the link sums to 0, but the angles sum to 4 pi. Each fan keeps its
+// own normal, which the vertex normal (their average) is not.
+TEST(ClosedFans, TwoClosedFansAtOneVertexAreFoundByTheirAngles) {
+  Mesh m;
+  m.positions.push_back({0, 0, 0});
+  add_ring(m, 0, 6, 1.0f, 5.0);
+  add_ring(m, 0, 7, 2.0f, -5.0);
+  expect_inside_cone(m, 0, 14.0);
+  const detail::ClosedFanReport r = expect_agrees(m, crease(30), "two rings");
+  EXPECT_EQ(r.grouped, m.positions.size());  // the center and every outer (open) vertex
+  const std::vector<Vec3> n = corner_normals(m.view(), crease(30));
+  EXPECT_NEAR(reference::angle_deg(n[0], reference::to_d(n[3 * 6])), 10.0, 1e-3);
+}
+
+// A disk cut along a diameter at vertex 0, its two halves folded up by 8 degrees about the cut
+// (the vertices on the cut doubled): two open fans that together go once around vertex 0, so
+// the angles sum to 2 pi and only the link (unpaired neighbours) shows they are two fans.
+TEST(ClosedFans, TwoOpenFansAroundOneVertexAreFoundByTheirLink) {
+  Mesh m;
+  m.positions.push_back({0, 0, 0});
+  const double t = 8 * std::numbers::pi / 180;
+  for (int half = 0; half < 2; ++half) {
+    const auto first = std::uint32_t(m.positions.size());
+    for (int i = 0; i <= 4; ++i) {  // from angle 0 to pi (upper) or pi to 2 pi (lower)
+      const double a = std::numbers::pi * (half + i / 4.0);
+      const double x = std::cos(a), y = std::sin(a);
+      m.positions.push_back({float(x), float(y * std::cos(t)), float(std::abs(y) * std::sin(t))});
+    }
+    for (std::uint32_t i = 0; i < 4; ++i) m.indices.insert(m.indices.end(), {0, first + i, first + i + 1});
+  }
+  expect_inside_cone(m, 0, 9.0);
+  const detail::ClosedFanReport r = expect_agrees(m, crease(30), "cut disk");
+  EXPECT_EQ(r.grouped, m.positions.size());
+  const std::vector<Vec3> n = corner_normals(m.view(), crease(30));
+  EXPECT_NEAR(reference::angle_deg(n[0], reference::to_d(n[3 * 4])), 16.0, 1e-3);
+}
+
+// A flat disk of n triangles: its center is one closed fan, taken from the sums below 4096
+// corners and grouped from there on (the bound on the angle sum's error).
+TEST(ClosedFans, VerticesWithManyCornersAreGrouped) {
+  for (std::uint32_t n : {4095u, 4096u}) {
+    Mesh m;
+    m.positions.push_back({0, 0, 0});
+    add_ring(m, 0, n, 1.0f, 0.0);
+    const detail::ClosedFanReport r = expect_agrees(m, crease(30), std::to_string(n) + " corners");
+    EXPECT_EQ(r.grouped, n == 4095 ? n : n + 1) << n;  // the outer vertices are open fans
+  }
+}
+
+TEST(ClosedFans, AppliesOnlyWhereItCan) {
+  const Mesh sphere = icosphere(2);
+  std::vector<Vec3> out(sphere.indices.size());
+  CornerOptions welded = crease(30);
+  welded.weld = true;
+  EXPECT_FALSE(detail::corner_normals_without_topology(sphere.view(), out, welded));
+  CornerOptions fine = crease(0.5f);  // under 1 degree: the cone test would be decided by rounding
+  EXPECT_FALSE(detail::corner_normals_without_topology(sphere.view(), out, fine));
+  const std::vector<std::uint32_t> groups(sphere.indices.size() / 3, 1);
+  CornerOptions grouped = crease(30);
+  grouped.sharp.smoothing_groups = groups;
+  EXPECT_FALSE(detail::corner_normals_without_topology(sphere.view(), out, grouped));
+  const Mesh quads = reference::cube_quads();
+  std::vector<Vec3> quad_out(quads.indices.size());
+  EXPECT_FALSE(detail::corner_normals_without_topology(quads.view(), quad_out, crease(30)));
+  CornerOptions off;  // no crease: the cone is 80 degrees, the method applies
+  EXPECT_TRUE(detail::corner_normals_without_topology(sphere.view(), out, off));
+}
+
+// Invalid input: the Topology path's errors, word for word.
+TEST(ClosedFans, InvalidInputGivesTheTopologyPathsErrors) {
+  auto message = [](auto&& call) {
+    try {
+      call();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const Mesh sphere = icosphere(1);
+  Mesh bad_index = sphere;
+  bad_index.indices[7] = 1000;
+  std::vector<Vec3> out(sphere.indices.size());
+  const std::string index_error = message([&] { (void)Topology::build(bad_index.view()); });
+  EXPECT_NE(index_error, "no error");
+  EXPECT_EQ(message([&] { corner_normals(bad_index.view(), out, crease(30)); }), index_error);
+
+  const Topology topology = Topology::build(sphere.view());
+  std::vector<Vec3> short_out(out.size() - 1);
+  EXPECT_EQ(message([&] { corner_normals(sphere.view(), short_out, crease(30)); }),
+            message([&] { corner_normals(topology, sphere.positions, short_out, crease(30)); }));
+  EXPECT_EQ(message([&] { corner_normals(sphere.view(), out, crease(-1)); }),
+            message([&] { corner_normals(topology, sphere.positions, out, crease(-1)); }));
+  Mesh nan = sphere;
+  nan.positions[3].y = std::nanf("");
+  EXPECT_EQ(message([&] { corner_normals(nan.view(), out, crease(30)); }),
+            message([&] { (void)Topology::build(nan.view()); }));
+}
+
+}  // namespace
+}  // namespace nk

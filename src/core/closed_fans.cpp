@@ -33,6 +33,8 @@ constexpr std::uint32_t marked_bit = 0x80000000u;
 // sqrt(x^2 + y^2) >= 1% of |e1| |e2|, on squares.
 constexpr float min_projected_squared = 1e-4f;
 constexpr float two_pi = 2 * std::numbers::pi_v<float>;
+// At most 1/8 of the vertices grouped: they get corner lists of their own, not a Topology.
+constexpr std::size_t few_grouped_divisor = 8;
 
 // splitmix64's output function (Steele, Lea and Flood, "Fast splittable pseudorandom number
 // generators", OOPSLA 2014): a bijection of 64-bit integers whose outputs look independent.
@@ -151,8 +153,9 @@ struct FacePass {
 };
 
 // Step 2 and 3 over the vertex range [first, end).
+// grouped[v] is set to whether v is left to the grouping.
 RangeResult scan_range(const FacePass& pass, const MeshView& mesh, const BlockBounds& bounds, std::uint32_t first,
-                       std::uint32_t end) {
+                       std::uint32_t end, std::uint8_t* grouped) {
   std::fill(pass.sums + first, pass.sums + end, FanSums{});  // first touch on the thread that uses it
   const std::size_t faces = mesh.face_count();
   const bool owns_all = first == 0 && end == mesh.vertex_count();
@@ -167,6 +170,7 @@ RangeResult scan_range(const FacePass& pass, const MeshView& mesh, const BlockBo
   result.first = first;
   for (std::uint32_t v = first; v < end; ++v) {
     const FanSums& s = pass.sums[v];
+    grouped[v] = 0;
     if (s.state == 0) continue;  // no corners
     // state < max_corners: not marked, and few enough corners.
     const bool one_fan = s.state < max_corners && s.link == 0 &&
@@ -174,7 +178,7 @@ RangeResult scan_range(const FacePass& pass, const MeshView& mesh, const BlockBo
     if (one_fan)
       ++result.fans;
     else
-      result.grouped.push_back(v);
+      result.grouped.push_back(v), grouped[v] = 1;
   }
   return result;
 }
@@ -234,10 +238,11 @@ std::optional<CornerDiagnostics> corner_normals_without_topology(const MeshView&
   const float cone = one_fan_cone_cos(rules);
   const FacePass pass{mesh.positions.data(), mesh.indices.data(), axis.get(), out.data(), sums.get(), scale,
                       cone * cone};
+  const LargeBuffer<std::uint8_t> grouped_flags = make_large_buffer<std::uint8_t>(vertices);
   std::vector<RangeResult> ranges;
   std::mutex mutex;
   for_vertex_ranges(vertices, faces, bounds, [&](std::uint32_t first, std::uint32_t end) {
-    RangeResult r = scan_range(pass, mesh, bounds, first, end);
+    RangeResult r = scan_range(pass, mesh, bounds, first, end, grouped_flags.get());
     std::lock_guard lock(mutex);
     ranges.push_back(std::move(r));
   });
@@ -246,10 +251,15 @@ std::optional<CornerDiagnostics> corner_normals_without_topology(const MeshView&
   std::size_t fans = 0;
   for (const RangeResult& r : ranges) grouped.insert(grouped.end(), r.grouped.begin(), r.grouped.end()), fans += r.fans;
 
-  // Step 4: the rest, grouped as corner_normals(topology, ...) groups them.
+  // Step 4: the rest, grouped as corner_normals(topology, ...) groups them, over the corner
+  // lists of only those vertices while they are few (on the 5.7 M subdivided elephant, 541
+  // vertices: lists in ~10 ms instead of a 35 ms Topology::build), else over a full Topology.
   FanCounts counts;
   if (!grouped.empty()) {
-    const Topology topology = Topology::build_borrowing(mesh, {});
+    const Topology topology =
+        grouped.size() <= vertices / few_grouped_divisor
+            ? listed_vertex_topology(mesh, {grouped_flags.get(), vertices})
+            : Topology::build_borrowing(mesh, {});
     counts = group_vertices(topology, mesh.positions, options.weighting, scale, rules, out, {}, false, grouped);
   }
   counts.fans += fans;

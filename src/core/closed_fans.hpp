@@ -7,7 +7,9 @@
 // (docs/benchmarks.md), so corner_normals(mesh, ...) first tries to reach the same certainty in
 // face order, with sums a scatter can keep, like vertex normals do:
 //
-//   1. the vertex normals u (nk::vertex_normals, the same bits);
+//   1. the vertex normals u: the sums of nk::vertex_normals, normalised as it normalises them,
+//      which gives its bits wherever its sum neither cancels nor is empty (closed_fans.cpp:
+//      such a vertex never passes the cone test below, so its fallback is not needed);
 //   2. one pass over the faces, partitioned by vertex ranges as vertex normals are (so each
 //      vertex sums in ascending face order, the same for any thread count). Every corner gets
 //      its vertex's u. A vertex is marked when a face at it is degenerate or has a unit normal
@@ -27,7 +29,8 @@
 //      is the closed shape of one_fan_vertices.hpp; open fans (boundary vertices), bowties and
 //      non-manifold edges fail the test and are grouped.
 //   4. the marked and failed vertices are grouped exactly as corner_normals(topology, ...) does,
-//      through a Topology built only when there is any such vertex.
+//      over corner lists of only those vertices while they are at most 1/8 of all
+//      (detail::listed_vertex_topology), else over a full Topology; nothing when there are none.
 //
 // Error bounds. The angles are fast_angle (within 2.8e-7 rad) of x = e1p . e2p and y = u . N,
 // which are within about 1e-6 |e1| |e2| of their exact values (float rounding, and u of unit

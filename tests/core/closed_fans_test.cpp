@@ -4,6 +4,7 @@
 // corners than the error bound allows -- each giving the grouping's answer, bitwise.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -138,6 +139,31 @@ TEST(ClosedFans, VerticesWithManyCornersAreGrouped) {
     const detail::ClosedFanReport r = expect_agrees(m, crease(30), std::to_string(n) + " corners");
     EXPECT_EQ(r.grouped, n == 4095 ? n : n + 1) << n;  // the outer vertices are open fans
   }
+}
+
+// The corner lists of a few vertices (what the grouping gets when few are left to it): those of
+// Topology::build for the listed vertices, empty for the others, on a mesh spanning several
+// of the parallel chunks.
+TEST(ClosedFans, ListedVertexTopologyHasTheListedVerticesLists) {
+  const Mesh m = icosphere(6);  // 245,760 corners
+  std::vector<std::uint8_t> listed(m.positions.size());
+  for (std::size_t v = 0; v < listed.size(); v += 7) listed[v] = 1;
+  listed.back() = 1;
+  const Topology full = Topology::build(m.view());
+  const Topology some = detail::listed_vertex_topology(m.view(), listed);
+  ASSERT_EQ(some.vertex_count(), full.vertex_count());
+  ASSERT_EQ(some.corner_offsets().size(), full.corner_offsets().size());
+  std::size_t corners = 0;
+  for (std::uint32_t v = 0; v < listed.size(); ++v) {
+    const std::span<const std::uint32_t> mine = some.corners_of(v), all = full.corners_of(v);
+    if (listed[v]) {
+      ASSERT_TRUE(std::equal(mine.begin(), mine.end(), all.begin(), all.end())) << "vertex " << v;
+      corners += all.size();
+    } else {
+      ASSERT_TRUE(mine.empty()) << "vertex " << v;
+    }
+  }
+  EXPECT_EQ(some.vertex_corners().size(), corners);
 }
 
 TEST(ClosedFans, AppliesOnlyWhereItCan) {

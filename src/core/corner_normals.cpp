@@ -12,10 +12,10 @@
 
 #include <string>
 
+#include "closed_fans.hpp"
 #include "fan_terms.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/topology.hpp"
-#include "closed_fans.hpp"
 #include "one_fan_vertices.hpp"
 #include "smooth_fans.hpp"
 

@@ -49,6 +49,15 @@ void build_lists(const MeshView& mesh, const detail::BlockBounds& bounds, Array&
   });
 }
 
+// corner -> face for polygon meshes (triangle meshes need none: the face of corner c is c / 3).
+template <typename Array>
+void fill_corner_faces(const MeshView& mesh, Array& corner_faces) {
+  if (mesh.face_offsets.empty()) return;
+  corner_faces.resize(mesh.indices.size());
+  for (std::size_t f = 0; f < mesh.face_count(); ++f)
+    std::fill(corner_faces.begin() + mesh.face_begin(f), corner_faces.begin() + mesh.face_end(f), std::uint32_t(f));
+}
+
 }  // namespace
 
 Topology Topology::build(const MeshView& input, const TopologyOptions& options) {
@@ -115,12 +124,7 @@ Topology Topology::build_from(const MeshView& input, const TopologyOptions& opti
     topology.first_use_block_max_ = std::move(renumbered_bounds.max_vertex);
   }
 
-  if (!mesh.face_offsets.empty()) {
-    topology.corner_faces_.resize(mesh.indices.size());
-    for (std::size_t f = 0; f < mesh.face_count(); ++f)
-      std::fill(topology.corner_faces_.begin() + mesh.face_begin(f), topology.corner_faces_.begin() + mesh.face_end(f),
-                std::uint32_t(f));
-  }
+  fill_corner_faces(mesh, topology.corner_faces_);
   topology.block_min_ = std::move(bounds.min_vertex);
   topology.block_max_ = std::move(bounds.max_vertex);
   return topology;
@@ -129,8 +133,7 @@ Topology Topology::build_from(const MeshView& input, const TopologyOptions& opti
 namespace detail {
 
 Topology listed_vertex_topology(const MeshView& mesh, std::span<const std::uint8_t> listed) {
-  Topology topology;
-  topology.corner_cache_ = std::make_shared<CornerCache>();
+  Topology topology;  // no corner cache: fan_shapes() is empty, nothing here is kept
   topology.vertex_count_ = mesh.vertex_count();
   topology.face_offsets_.assign(mesh.face_offsets.begin(), mesh.face_offsets.end());
   topology.borrowed_indices_ = mesh.indices;
@@ -158,12 +161,7 @@ Topology listed_vertex_topology(const MeshView& mesh, std::span<const std::uint8
   for (const auto& corners : found)
     for (std::uint32_t c : corners) topology.vertex_corners_[offsets[indices[c] + 1]++] = c;
   topology.corner_offsets_.resize(topology.vertex_count_ + 1);
-  if (!mesh.face_offsets.empty()) {
-    topology.corner_faces_.resize(mesh.indices.size());
-    for (std::size_t f = 0; f < mesh.face_count(); ++f)
-      std::fill(topology.corner_faces_.begin() + mesh.face_begin(f), topology.corner_faces_.begin() + mesh.face_end(f),
-                std::uint32_t(f));
-  }
+  fill_corner_faces(mesh, topology.corner_faces_);
   return topology;
 }
 

@@ -8,10 +8,12 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "../../src/core/closed_fans.hpp"
+#include "../../src/core/one_fan_vertices.hpp"
 #include "normalkit/corners.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/generate.hpp"
@@ -164,6 +166,61 @@ TEST(ClosedFans, ListedVertexTopologyHasTheListedVerticesLists) {
     }
   }
   EXPECT_EQ(some.vertex_corners().size(), corners);
+}
+
+// Random damage to a small sphere -- faces flipped, doubled and removed, vertices pinched
+// together (bowties, non-manifold edges, repeated corners), positions collapsed -- and the
+// method must give what grouping every vertex gives, bitwise, with the same counts.
+TEST(ClosedFans, RandomlyDamagedMeshesGiveTheGroupingsAnswer) {
+  const Mesh sphere = icosphere(2);
+  std::size_t grouped = 0, vertices = 0;
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    std::mt19937_64 random(seed);
+    auto chance = [&](double p) { return std::uniform_real_distribution<double>(0, 1)(random) < p; };
+    auto any = [&](std::size_t n) { return std::uniform_int_distribution<std::size_t>(0, n - 1)(random); };
+    Mesh m;
+    m.positions = sphere.positions;
+    for (std::size_t f = 0; f < sphere.indices.size() / 3; ++f) {
+      const std::uint32_t* c = sphere.indices.data() + 3 * f;
+      if (chance(0.03)) continue;
+      if (chance(0.03))
+        m.indices.insert(m.indices.end(), {c[0], c[2], c[1]});
+      else
+        m.indices.insert(m.indices.end(), {c[0], c[1], c[2]});
+      if (chance(0.02)) m.indices.insert(m.indices.end(), {c[0], c[1], c[2]});
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!chance(0.5)) continue;
+      const auto from = std::uint32_t(any(m.positions.size())), to = std::uint32_t(any(m.positions.size()));
+      for (std::uint32_t& i : m.indices)
+        if (i == from) i = to;
+    }
+    if (chance(0.3)) m.positions[any(m.positions.size())] = m.positions[any(m.positions.size())];
+    for (const std::optional<float> degrees : {std::optional<float>(30.0f), std::optional<float>()}) {
+      CornerOptions options;
+      options.weighting = seed % 2 ? Weighting::Angle : Weighting::Area;
+      options.sharp.crease_angle_degrees = degrees;
+      const Topology topology = Topology::build(m.view());
+      std::vector<Vec3> expected(m.indices.size()), direct(m.indices.size());
+      const CornerDiagnostics e =
+          detail::corner_pass(topology, m.positions, options.weighting, options, expected, {}, false);
+      detail::ClosedFanReport report;
+      const auto d = detail::corner_normals_without_topology(m.view(), direct, options, &report);
+      ASSERT_TRUE(d.has_value()) << "seed " << seed;
+      ASSERT_EQ(reference::first_difference(direct, expected), direct.size()) << "seed " << seed;
+      EXPECT_EQ(d->fans, e.fans) << "seed " << seed;
+      EXPECT_EQ(d->degenerate_faces, e.degenerate_faces) << "seed " << seed;
+      EXPECT_EQ(d->isolated_fans, e.isolated_fans) << "seed " << seed;
+      EXPECT_EQ(d->cancelled_fans, e.cancelled_fans) << "seed " << seed;
+      EXPECT_EQ(d->edges.sharp, e.edges.sharp) << "seed " << seed;
+      EXPECT_EQ(d->edges.non_manifold, e.edges.non_manifold) << "seed " << seed;
+      EXPECT_EQ(d->edges.boundary, e.edges.boundary) << "seed " << seed;
+      grouped += report.grouped, vertices += m.positions.size();
+    }
+  }
+  // Both kinds of vertex occur: most take the shortcut, the damaged ones are grouped.
+  EXPECT_GT(grouped, vertices / 50);
+  EXPECT_LT(grouped, vertices / 2);
 }
 
 TEST(ClosedFans, AppliesOnlyWhereItCan) {

@@ -4,10 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <mutex>
 #include <numbers>
-#include <string>
 #include <utility>
 #include <vector>
 
@@ -16,7 +14,6 @@
 
 #include "corner_terms.hpp"
 #include "mesh_scan.hpp"
-#include "normalkit/error.hpp"
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/topology.hpp"
 #include "one_fan_vertices.hpp"
@@ -222,8 +219,7 @@ std::optional<CornerDiagnostics> corner_normals_without_topology(const MeshView&
   const float scale = check_positions(mesh.positions);
   check_faces(mesh);
   const BlockBounds bounds = check_indices(mesh);
-  if (mesh.indices.size() >= std::numeric_limits<std::uint32_t>::max())
-    throw Error("mesh has " + std::to_string(mesh.indices.size()) + " corners; at most 4294967294 are supported");
+  check_corner_count(mesh);
   check_output_size(out.size(), mesh.indices.size(), "corners");
   const std::size_t vertices = mesh.vertex_count(), faces = mesh.face_count();
   const SharpRules rules = prepare_sharp_rules(options.sharp, faces, vertices, {});

@@ -120,6 +120,11 @@ void check_position_count(std::size_t positions, std::size_t vertices) {
                 std::to_string(vertices) + " vertices");
 }
 
+void check_corner_count(const MeshView& mesh) {
+  if (mesh.indices.size() >= std::numeric_limits<std::uint32_t>::max())
+    throw Error("mesh has " + std::to_string(mesh.indices.size()) + " corners; at most 4294967294 are supported");
+}
+
 float check_positions(std::span<const Vec3> positions) {
   if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
     throw Error("mesh has " + std::to_string(positions.size()) + " vertices; at most 4294967294 are supported");

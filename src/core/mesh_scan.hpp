@@ -53,6 +53,9 @@ void check_faces(const MeshView& mesh);
 // Throws nk::Error for the first out-of-range index; returns the block bounds.
 BlockBounds check_indices(const MeshView& mesh);
 
+// Throws nk::Error when the mesh has more corners than a Topology's 32-bit corner ids can hold.
+void check_corner_count(const MeshView& mesh);
+
 // Runs body(first_vertex, end_vertex) for a partition of [0, vertex_count) into contiguous
 // ranges, in parallel. Which partition is chosen may depend on the thread count; kernels that
 // use it must give each vertex the same result whatever its range (they sum in face order).

@@ -8,19 +8,16 @@
 #include "normalkit/topology.hpp"
 
 #include <algorithm>
-#include <limits>
 #include <numeric>
 #include <span>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <string>
 
 #include "corner_cache.hpp"
 #include "mesh_scan.hpp"
 #include "one_fan_vertices.hpp"
 #include "vertex_order.hpp"
-#include "normalkit/error.hpp"
 #include "normalkit/weld.hpp"
 
 namespace nk {
@@ -72,8 +69,7 @@ Topology Topology::build_from(const MeshView& input, const TopologyOptions& opti
   detail::check_positions(input.positions);
   detail::check_faces(input);
   detail::BlockBounds bounds = detail::check_indices(input);
-  if (input.indices.size() >= std::numeric_limits<std::uint32_t>::max())
-    throw Error("mesh has " + std::to_string(input.indices.size()) + " corners; at most 4294967294 are supported");
+  detail::check_corner_count(input);
 
   Topology topology;
   topology.corner_cache_ = std::make_shared<CornerCache>();

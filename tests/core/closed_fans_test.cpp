@@ -15,14 +15,16 @@
 #include "../../src/core/closed_fans.hpp"
 #include "../../src/core/one_fan_vertices.hpp"
 #include "normalkit/corners.hpp"
-#include "normalkit/error.hpp"
 #include "normalkit/generate.hpp"
 #include "normalkit/normals.hpp"
 #include "normalkit/topology.hpp"
 #include "reference_normals.hpp"
+#include "test_support.hpp"
 
 namespace nk {
 namespace {
+
+using test::error_of;
 
 CornerOptions crease(float degrees, Weighting w = Weighting::Area) {
   CornerOptions o;
@@ -244,32 +246,24 @@ TEST(ClosedFans, AppliesOnlyWhereItCan) {
 
 // Invalid input: the Topology path's errors, word for word.
 TEST(ClosedFans, InvalidInputGivesTheTopologyPathsErrors) {
-  auto message = [](auto&& call) {
-    try {
-      call();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
   const Mesh sphere = icosphere(1);
   Mesh bad_index = sphere;
   bad_index.indices[7] = 1000;
   std::vector<Vec3> out(sphere.indices.size());
-  const std::string index_error = message([&] { (void)Topology::build(bad_index.view()); });
-  EXPECT_NE(index_error, "no error");
-  EXPECT_EQ(message([&] { corner_normals(bad_index.view(), out, crease(30)); }), index_error);
+  const std::string index_error = error_of([&] { (void)Topology::build(bad_index.view()); });
+  EXPECT_NE(index_error, "(no error)");
+  EXPECT_EQ(error_of([&] { corner_normals(bad_index.view(), out, crease(30)); }), index_error);
 
   const Topology topology = Topology::build(sphere.view());
   std::vector<Vec3> short_out(out.size() - 1);
-  EXPECT_EQ(message([&] { corner_normals(sphere.view(), short_out, crease(30)); }),
-            message([&] { corner_normals(topology, sphere.positions, short_out, crease(30)); }));
-  EXPECT_EQ(message([&] { corner_normals(sphere.view(), out, crease(-1)); }),
-            message([&] { corner_normals(topology, sphere.positions, out, crease(-1)); }));
+  EXPECT_EQ(error_of([&] { corner_normals(sphere.view(), short_out, crease(30)); }),
+            error_of([&] { corner_normals(topology, sphere.positions, short_out, crease(30)); }));
+  EXPECT_EQ(error_of([&] { corner_normals(sphere.view(), out, crease(-1)); }),
+            error_of([&] { corner_normals(topology, sphere.positions, out, crease(-1)); }));
   Mesh nan = sphere;
   nan.positions[3].y = std::nanf("");
-  EXPECT_EQ(message([&] { corner_normals(nan.view(), out, crease(30)); }),
-            message([&] { (void)Topology::build(nan.view()); }));
+  EXPECT_EQ(error_of([&] { corner_normals(nan.view(), out, crease(30)); }),
+            error_of([&] { (void)Topology::build(nan.view()); }));
 }
 
 }  // namespace

@@ -1,16 +1,18 @@
 // Corner normals from scratch without a Topology where every vertex is one closed fan
-// (closed_fans.hpp: the method and its error bounds).
+// (closed_fans.hpp: the method and why its count is exact).
 #include "closed_fans.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
-#include <numbers>
-#include <utility>
+#include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
 
 #include "corner_terms.hpp"
 #include "mesh_scan.hpp"
@@ -24,12 +26,16 @@
 namespace nk::detail {
 namespace {
 
-// Vertices with this many corners or more are grouped: the bound on the angle sum's error.
-constexpr std::uint32_t max_corners = 4096;
-constexpr std::uint32_t marked_bit = 0x80000000u;
-// sqrt(x^2 + y^2) >= 1% of |e1| |e2|, on squares.
-constexpr float min_projected_squared = 1e-4f;
-constexpr float two_pi = 2 * std::numbers::pi_v<float>;
+// The bits of a vertex's FanState word: the link sum modulo 2^62 below, one crossing seen,
+// and failed (a corner failed a test, or a second crossing came).
+constexpr std::uint64_t link_mask = (std::uint64_t(1) << 62) - 1;
+constexpr std::uint64_t crossed_bit = std::uint64_t(1) << 62;
+constexpr std::uint64_t failed_bit = std::uint64_t(1) << 63;
+// A corner fails unless u . N >= this times the largest squared edge length of its face:
+// the margin that makes the crossing count exact (closed_fans.hpp, Exactness).
+constexpr float min_turn = 1e-4f;
+// The pass's threads, each with a word per vertex (fan_pass).
+constexpr int max_word_arrays = 8;
 // At most 1/8 of the vertices grouped: they get corner lists of their own, not a Topology.
 constexpr std::size_t few_grouped_divisor = 8;
 
@@ -42,24 +48,21 @@ inline std::uint64_t mix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// Per vertex: the sums of step 2 (closed_fans.hpp). 16 bytes, one cache line access a corner.
-struct FanSums {
-  std::uint64_t link;
-  float angle;
-  // The corner count, and marked_bit once a corner failed a test: one read-modify-write for
-  // both. (A count reaching bit 31 would set it too, which only groups the vertex.)
-  std::uint32_t state;
-};
+// Per vertex, the sums of step 2 (closed_fans.hpp) in one 64-bit word, so that a corner
+// costs one read-modify-write: the link sum mod 2^62 and the two flag bits above. A vertex is
+// one closed fan exactly when its word ends as crossed_bit alone.
+using FanState = std::uint64_t;
 
-// What one vertex range found.
-struct RangeResult {
-  std::uint32_t first = 0;
-  std::vector<std::uint32_t> grouped;
-  std::size_t fans = 0;
-};
+// The word of two sets of corners from the words of each: link sums added, flags joined, and
+// failed when both crossed. A single corner's word is its link term (mod 2^62) with
+// crossed_bit when it crosses and failed_bit when it failed a test.
+inline FanState combine(FanState a, FanState b) {
+  const std::uint64_t second_crossing = (a & b & crossed_bit) << 1;
+  return ((a + b) & link_mask) | (a & ~link_mask) | (b & ~link_mask) | second_crossing;
+}
 
-// The per-corner tests, angles and link terms of up to 64 faces, as structure of arrays so
-// that the branch-free arithmetic (fast_angle, the mixer) becomes one vectorised loop over the
+// The per-corner tests, crossings and link terms of up to 64 faces, as structure of arrays so
+// that the branch-free arithmetic (the tests, the mixer) becomes one vectorised loop over the
 // faces; one corner at a time it was latency-bound scalar code, 4x the time of the
 // vertex-normal scatter.
 struct alignas(64) CornerBatch {
@@ -68,19 +71,19 @@ struct alignas(64) CornerBatch {
   float x[3][capacity], y[3][capacity], z[3][capacity];
   float ux[3][capacity], uy[3][capacity], uz[3][capacity];
   std::uint32_t index[3][capacity];
-  // Per corner: the tests passed (usable face inside the cone, long enough projection), the
-  // projected angle and h(next) - h(previous).
-  std::uint8_t ok[3][capacity];
-  float angle[3][capacity];
-  std::uint64_t link[3][capacity];
+  // Per corner: its word for combine: h(next) - h(previous) mod 2^62, crossed_bit when its
+  // wedge crosses the vertex's reference ray, failed_bit unless it passed the tests (usable
+  // face inside the cone, turning by a clear margin).
+  std::uint64_t term[3][capacity];
 
-  // Also writes each corner's u to out[3 i + k] when out is not null.
+  // Also writes each corner's u to out[3 i + k]. (Split into loops of one kind each, which the
+  // compiler turns into vector gathers, this took 10% longer.)
   void load(const Vec3* positions, const Vec3* axis, const std::uint32_t* indices, std::size_t count, Vec3* out) {
     for (std::size_t i = 0; i < count; ++i)
       for (std::size_t k = 0; k < 3; ++k) {
         const std::uint32_t v = indices[3 * i + k];
         const Vec3 p = positions[v], u = axis[v];
-        if (out) out[3 * i + k] = u;
+        out[3 * i + k] = u;
         x[k][i] = p.x, y[k][i] = p.y, z[k][i] = p.z;
         ux[k][i] = u.x, uy[k][i] = u.y, uz[k][i] = u.z;
         index[k][i] = v;
@@ -94,26 +97,32 @@ struct alignas(64) CornerBatch {
       const Vec3 a = (p1 - p0) * scale, b = (p2 - p0) * scale, d = (p2 - p1) * scale;
       const Vec3 normal = cross(a, b);
       const float squared = dot(normal, normal);
+      const float margin = min_turn * std::max(std::max(dot(a, a), dot(b, b)), dot(d, d));
       const std::uint64_t h0 = mix(index[0][i]), h1 = mix(index[1][i]), h2 = mix(index[2][i]);
-      // Corner k's edges to its next and previous vertices; corner 2's are -b, -d, whose
-      // products are those of b, d.
-      corner(0, i, a, b, normal, squared, cone_cos2, h1 - h2);
-      corner(1, i, d, a * -1.0f, normal, squared, cone_cos2, h2 - h0);
-      corner(2, i, b, d, normal, squared, cone_cos2, h0 - h1);
+      // Corner k's edges to its next and previous vertices: each edge vector is the rounded
+      // difference of its two positions, and its negation is the one seen from the other end,
+      // bit for bit, so every neighbour gets the same side value at every corner of v.
+      const Vec3 minus_a = a * -1.0f, minus_b = b * -1.0f, minus_d = d * -1.0f;
+      corner(0, i, a, b, normal, squared, margin, cone_cos2, h1 - h2);
+      corner(1, i, d, minus_a, normal, squared, margin, cone_cos2, h2 - h0);
+      corner(2, i, minus_b, minus_d, normal, squared, margin, cone_cos2, h0 - h1);
     }
   }
 
-  void corner(std::size_t k, std::size_t i, const Vec3& e1, const Vec3& e2, const Vec3& normal, float squared,
-              float cone_cos2, std::uint64_t link_term) {
+  void corner(std::size_t k, std::size_t i, const Vec3& next, const Vec3& previous, const Vec3& normal, float squared,
+              float margin, float cone_cos2, std::uint64_t link_term) {
     const Vec3 u{ux[k][i], uy[k][i], uz[k][i]};
     const float along = dot(normal, u);
-    const float across = dot(e1, e2) - dot(u, e1) * dot(u, e2);
     // & rather than &&: no branch, so that the loop vectorises. The cone test is
     // one_fan_vertices.cpp's within_cone on the same expressions.
-    ok[k][i] = std::uint8_t((squared > 0) & (along > 0) & (along * along >= cone_cos2 * squared) &
-                            (across * across + along * along >= min_projected_squared * dot(e1, e1) * dot(e2, e2)));
-    angle[k][i] = fast_angle(std::max(along, 0.0f), across);
-    link[k][i] = link_term;
+    const bool ok = (squared > 0) & (along > 0) & (along * along >= cone_cos2 * squared) & (along >= margin);
+    // The side values (closed_fans.hpp): r = (-u.y, u.x, 0) or, near the z axis, (0, -u.z, u.y);
+    // both are exactly orthogonal to u and at least 1/2 long.
+    const bool xy = u.x * u.x + u.y * u.y >= 0.25f;
+    const float side_next = xy ? next.y * u.x - next.x * u.y : next.z * u.y - next.y * u.z;
+    const float side_previous = xy ? previous.y * u.x - previous.x * u.y : previous.z * u.y - previous.y * u.z;
+    const bool crosses = (side_next < 0) & (side_previous >= 0);
+    term[k][i] = (link_term & link_mask) | (crossed_bit * std::uint64_t(crosses)) | (failed_bit * std::uint64_t(!ok));
   }
 };
 
@@ -122,62 +131,66 @@ struct FacePass {
   const std::uint32_t* indices;
   const Vec3* axis;
   Vec3* out;
-  FanSums* sums;
   float scale, cone_cos2;
 
-  // Faces [face_begin, face_end): every corner whose vertex is in [first, end_vertex), all of
-  // them when `inside`.
-  void run(std::size_t face_begin, std::size_t face_end, bool inside, std::uint32_t first, std::uint32_t end_vertex,
-           CornerBatch& batch) const {
-    const FacePass p = *this;  // on the stack: stores through out and sums cannot alias it
+  // Faces [face_begin, face_end): their corners get their vertices' u, and their terms are
+  // added into `states`.
+  void run(std::size_t face_begin, std::size_t face_end, FanState* states, CornerBatch& batch) const {
+    const FacePass p = *this;  // on the stack: stores through out and states cannot alias it
     for (std::size_t f0 = face_begin; f0 < face_end; f0 += CornerBatch::capacity) {
       const std::size_t count = std::min(CornerBatch::capacity, face_end - f0);
-      // Inside a block owned whole, the corners get their normals as they are loaded.
-      batch.load(p.positions, p.axis, p.indices + 3 * f0, count, inside ? p.out + 3 * f0 : nullptr);
+      batch.load(p.positions, p.axis, p.indices + 3 * f0, count, p.out + 3 * f0);
       batch.compute(count, p.scale, p.cone_cos2);
       for (std::size_t i = 0; i < count; ++i)
         for (std::size_t k = 0; k < 3; ++k) {
           const std::uint32_t v = batch.index[k][i];
-          if (!inside && !(v >= first && v < end_vertex)) continue;
-          if (!inside) p.out[3 * (f0 + i) + k] = p.axis[v];
-          FanSums& s = p.sums[v];
-          s.state = (s.state + 1) | (marked_bit * std::uint32_t(batch.ok[k][i] ^ 1));
-          s.angle += batch.angle[k][i];
-          s.link += batch.link[k][i];
+          states[v] = combine(states[v], batch.term[k][i]);
         }
     }
   }
 };
 
-// Step 2 and 3 over the vertex range [first, end).
-// grouped[v] is set to whether v is left to the grouping.
-RangeResult scan_range(const FacePass& pass, const MeshView& mesh, const BlockBounds& bounds, std::uint32_t first,
-                       std::uint32_t end, std::uint8_t* grouped) {
-  std::fill(pass.sums + first, pass.sums + end, FanSums{});  // first touch on the thread that uses it
-  const std::size_t faces = mesh.face_count();
-  const bool owns_all = first == 0 && end == mesh.vertex_count();
-  CornerBatch batch;
-  for (std::size_t b = 0; b < bounds.block_count(); ++b) {
-    if (!block_touches(bounds, b, first, end)) continue;
-    const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
-    const bool inside = owns_all || (bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
-    pass.run(face_begin, face_end, inside, first, end, batch);
-  }
-  RangeResult result;
-  result.first = first;
-  for (std::uint32_t v = first; v < end; ++v) {
-    const FanSums& s = pass.sums[v];
-    grouped[v] = 0;
-    if (s.state == 0) continue;  // no corners
-    // state < max_corners: not marked, and few enough corners.
-    const bool one_fan = s.state < max_corners && s.link == 0 &&
-                         std::fabs(s.angle - two_pi) < std::numbers::pi_v<float>;
-    if (one_fan)
-      ++result.fans;
-    else
-      result.grouped.push_back(v), grouped[v] = 1;
-  }
-  return result;
+// Steps 2 and 3: the pass over all faces, then each vertex's verdict; grouped[v] is set to
+// whether v is left to the grouping, and the fans are counted. combine is commutative and
+// associative, so the faces need no partition by vertex: each thread adds its share of faces
+// into a word array of its own (made on the thread's first share, so a single thread has just
+// one), and the arrays are combined by the same operation. Partitioned by vertex ranges like
+// the sums, every range rescanned the faces that reach into it -- on the 5.2 M sphere, twice
+// the faces in all -- and two threads took 80-95 ms against 70 for one.
+std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertices, std::uint8_t* grouped) {
+  using States = LargeBuffer<FanState>;
+  tbb::enumerable_thread_specific<States> per_thread([vertices] {
+    States states = make_large_buffer<FanState>(vertices);
+    std::fill(states.get(), states.get() + vertices, FanState{0});
+    return states;
+  });
+  const auto run = [&] {
+    constexpr std::size_t grain = 256 * CornerBatch::capacity;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, faces, grain), [&](const auto& range) {
+      CornerBatch batch;
+      pass.run(range.begin(), range.end(), per_thread.local().get(), batch);
+    });
+  };
+  // At most max_word_arrays threads, so at most that many arrays of 8 bytes per vertex.
+  if (tbb::this_task_arena::max_concurrency() <= max_word_arrays)
+    run();
+  else
+    tbb::task_arena(max_word_arrays).execute(run);
+  std::vector<const FanState*> arrays;
+  for (const States& states : per_thread) arrays.push_back(states.get());
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, vertices, 1 << 14), std::size_t(0),
+      [&](const auto& range, std::size_t fans) {
+        for (std::size_t v = range.begin(); v < range.end(); ++v) {
+          FanState s = arrays.empty() ? 0 : arrays[0][v];
+          for (std::size_t t = 1; t < arrays.size(); ++t) s = combine(s, arrays[t][v]);
+          // 0: no corners (closed_fans.hpp, step 3).
+          grouped[v] = std::uint8_t(s != 0 && s != crossed_bit);
+          fans += std::size_t(s == crossed_bit);
+        }
+        return fans;
+      },
+      std::plus<>());
 }
 
 // Step 1: the vertex normals, as vertex_normals has them at every vertex whose sum neither
@@ -230,32 +243,22 @@ std::optional<CornerDiagnostics> corner_normals_without_topology(const MeshView&
   normalise_sums(mesh, bounds, options.weighting, scale, {axis.get(), vertices});
 
   // Steps 2 and 3.
-  const LargeBuffer<FanSums> sums = make_large_buffer<FanSums>(vertices);
   const float cone = one_fan_cone_cos(rules);
-  const FacePass pass{mesh.positions.data(), mesh.indices.data(), axis.get(), out.data(), sums.get(), scale,
-                      cone * cone};
+  const FacePass pass{mesh.positions.data(), mesh.indices.data(), axis.get(), out.data(), scale, cone * cone};
   const LargeBuffer<std::uint8_t> grouped_flags = make_large_buffer<std::uint8_t>(vertices);
-  std::vector<RangeResult> ranges;
-  std::mutex mutex;
-  for_vertex_ranges(vertices, faces, bounds, [&](std::uint32_t first, std::uint32_t end) {
-    RangeResult r = scan_range(pass, mesh, bounds, first, end, grouped_flags.get());
-    std::lock_guard lock(mutex);
-    ranges.push_back(std::move(r));
-  });
-  std::sort(ranges.begin(), ranges.end(), [](const RangeResult& a, const RangeResult& b) { return a.first < b.first; });
+  const std::size_t fans = fan_pass(pass, faces, vertices, grouped_flags.get());
   std::vector<std::uint32_t> grouped;
-  std::size_t fans = 0;
-  for (const RangeResult& r : ranges) grouped.insert(grouped.end(), r.grouped.begin(), r.grouped.end()), fans += r.fans;
+  for (std::uint32_t v = 0; v < vertices; ++v)
+    if (grouped_flags[v]) grouped.push_back(v);
 
   // Step 4: the rest, grouped as corner_normals(topology, ...) groups them, over the corner
   // lists of only those vertices while they are few (on the 5.7 M subdivided elephant, 541
   // vertices: lists in ~10 ms instead of a 35 ms Topology::build), else over a full Topology.
   FanCounts counts;
   if (!grouped.empty()) {
-    const Topology topology =
-        grouped.size() <= vertices / few_grouped_divisor
-            ? listed_vertex_topology(mesh, {grouped_flags.get(), vertices})
-            : Topology::build_borrowing(mesh, {});
+    const Topology topology = grouped.size() <= vertices / few_grouped_divisor
+                                  ? listed_vertex_topology(mesh, {grouped_flags.get(), vertices})
+                                  : Topology::build_borrowing(mesh, {});
     counts = group_vertices(topology, mesh.positions, options.weighting, scale, rules, out, {}, false, grouped);
   }
   counts.fans += fans;

@@ -10,39 +10,46 @@
 //   1. the vertex normals u: the sums of nk::vertex_normals, normalised as it normalises them,
 //      which gives its bits wherever its sum neither cancels nor is empty (closed_fans.cpp:
 //      such a vertex never passes the cone test below, so its fallback is not needed);
-//   2. one pass over the faces, partitioned by vertex ranges as vertex normals are (so each
-//      vertex sums in ascending face order, the same for any thread count). Every corner gets
-//      its vertex's u. A vertex is marked when a face at it is degenerate or has a unit normal
-//      outside the cone n . u >= cos c of one_fan_vertices.hpp; otherwise each corner adds
-//        link  += h(next) - h(previous) (mod 2^64), h a fixed 64-bit mixer of the vertex index;
-//        angle += its angle in the plane normal to u: atan2(u . N, e1p . e2p), with N the face's
-//                 e1 x e2 and e1p, e2p its two edges at v projected onto that plane;
-//   3. a vertex takes its vertex normal, as one fan, when it is not marked, link == 0 and
-//      |angle - 2 pi| < pi. Why that is one closed manifold fan: link == 0 means every neighbour
-//      w is as often the next vertex of a corner at v as it is the previous one (unless sums of
-//      h collide, below), so the corners, each a wedge from its next to its previous vertex,
-//      chain into closed cycles around v. Every face is inside the cone, so in the projection
-//      every wedge turns the same way by less than pi, and a closed cycle of wedges turns by
-//      2 pi times a whole number >= 1. A sum of 2 pi is therefore one cycle that goes around
-//      once, which passes each neighbour once (a second visit would close a second cycle):
-//      every edge (v, w) has exactly two faces, wound oppositely, and they form one fan. That
-//      is the closed shape of one_fan_vertices.hpp; open fans (boundary vertices), bowties and
-//      non-manifold edges fail the test and are grouped.
-//   4. the marked and failed vertices are grouped exactly as corner_normals(topology, ...) does,
-//      over corner lists of only those vertices while they are at most 1/8 of all
+//   2. one pass over the faces. Every corner gets its vertex's u. A vertex fails when a face
+//      at it is degenerate, has a unit normal outside the cone n . u >= cos c of
+//      one_fan_vertices.hpp, or turns by less than the margin below; otherwise each corner,
+//      a wedge from its next vertex to its previous one, adds
+//        link      += h(next) - h(previous) (mod 2^62), h a fixed 64-bit mixer of the vertex index;
+//        crossings += 1 when the wedge crosses the vertex's reference ray: with the side value
+//                     s(w) = (w - v) . r for r = (-u.y, u.x, 0) when u.x^2 + u.y^2 >= 1/4, else
+//                     (0, -u.z, u.y) (both exactly orthogonal to u), when s(next) < 0 <= s(previous);
+//      all of it in one 64-bit word per vertex whose update is commutative and associative
+//      (closed_fans.cpp: FanState), so threads split the faces any way and combine their words;
+//   3. a vertex takes its vertex normal, as one fan, when it did not fail, link == 0 and
+//      crossings == 1. Why that is one closed manifold fan: link == 0 means every neighbour w
+//      is as often the next vertex of a corner at v as it is the previous one (unless sums of
+//      h collide, below), so the wedges chain into closed cycles around v. Every face is
+//      inside the cone, so in the projection onto the plane normal to u every wedge turns the
+//      same way by less than pi, and a closed cycle of such wedges goes around v a whole
+//      number w >= 1 of times, crossing the line s = 0 on one of its two half-lines exactly w
+//      times (the half-line where the turn takes s from negative to non-negative). One crossing
+//      is therefore one cycle that goes around once, which passes each neighbour once (a second
+//      visit would close a second cycle): every edge (v, w) has exactly two faces, wound
+//      oppositely, and they form one fan. That is the closed shape of one_fan_vertices.hpp;
+//      open fans (boundary vertices), bowties and non-manifold edges fail the test and are
+//      grouped. A vertex with no corners keeps a zero word and is neither.
+//   4. the failed vertices are grouped exactly as corner_normals(topology, ...) does, over
+//      corner lists of only those vertices while they are at most 1/8 of all
 //      (detail::listed_vertex_topology), else over a full Topology; nothing when there are none.
 //
-// Error bounds. The angles are fast_angle (within 2.8e-7 rad) of x = e1p . e2p and y = u . N,
-// which are within about 1e-6 |e1| |e2| of their exact values (float rounding, and u of unit
-// length to 1e-7). A corner whose projected edges have |e1p| |e2p| = sqrt(x^2 + y^2) below 1% of
-// |e1| |e2| is marked (inside the cone that product is at least cos(80 deg)^2 = 3%), so each
-// angle is within 1e-4 rad, and with at most 4,095 corners a vertex (more are grouped) the sum
-// is within 0.5 rad of its exact value, rounding of the sum included: far inside the pi that
-// separates 2 pi from 0 and 4 pi. The link test is exact in one direction (a closed fan always
-// sums to 0) and probabilistic in the other: a vertex whose neighbours do not pair up passes
-// only if the sums of h over its next and over its previous vertices collide mod 2^64, about
-// 2^-64 per vertex for meshes not constructed against this fixed h. Such a vertex would get its
-// vertex normal, which still lies within the cone of all its faces, instead of its fans' normals.
+// Exactness. The count involves no approximation: each neighbour's side value is computed
+// from the same bits at every corner of v (an edge vector is the rounded difference of two
+// positions, and the one seen from the other end is its exact negation), so the test reads
+// one fixed polygon. Rounding in the side values moves the polygon's points by at most about
+// 1e-7 of their distance to v; a corner fails unless u . N, the twice-area of its face's
+// projection, is at least 1e-4 times its face's largest squared edge (min_turn), which keeps
+// every wedge turning the same way under such a move. So the count is the exact winding number
+// of a polygon of positive turns, at any number of corners. The link test is exact in one
+// direction (a closed fan always sums to 0) and probabilistic in the other: a vertex whose
+// neighbours do not pair up passes only if the sums of h over its next and over its previous
+// vertices collide mod 2^62, about 2^-62 per vertex for meshes not constructed against this
+// fixed h. Such a vertex would get its vertex normal, which still lies within the cone of all
+// its faces, instead of its fans' normals.
 #pragma once
 
 #include <cstddef>

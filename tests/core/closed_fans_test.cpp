@@ -1,11 +1,16 @@
 // corner_normals from scratch without a Topology (src/core/closed_fans.hpp): where the method
 // applies, and the configurations each of its tests exists for -- two closed fans at one
-// vertex (the angle sum), two open fans that tile the circle around it (the link sum), more
-// corners than the error bound allows -- each giving the grouping's answer, bitwise.
+// vertex (the crossing count), two open fans that tile the circle around it (the link sum),
+// neighbours exactly on the reference line, sliver faces, any number of corners -- each giving
+// the grouping's answer, bitwise.
 #include <gtest/gtest.h>
 
+#include <tbb/global_control.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <random>
@@ -96,9 +101,9 @@ void expect_inside_cone(const Mesh& m, std::uint32_t v, double degrees) {
 }
 
 // Two closed fans at vertex 0, both within the cone (tilted +-5 degrees, crease 30): every
-// edge at 0 is manifold and the link sums to 0, but the angles sum to 4 pi. Each fan keeps its
-// own normal, which the vertex normal (their average) is not.
-TEST(ClosedFans, TwoClosedFansAtOneVertexAreFoundByTheirAngles) {
+// edge at 0 is manifold and the link sums to 0, but the link goes around twice: two crossings.
+// Each fan keeps its own normal, which the vertex normal (their average) is not.
+TEST(ClosedFans, TwoClosedFansAtOneVertexAreFoundByTheirCrossings) {
   Mesh m;
   m.positions.push_back({0, 0, 0});
   add_ring(m, 0, 6, 1.0f, 5.0);
@@ -112,7 +117,7 @@ TEST(ClosedFans, TwoClosedFansAtOneVertexAreFoundByTheirAngles) {
 
 // A disk cut along a diameter at vertex 0, its two halves folded up by 8 degrees about the cut
 // (the vertices on the cut doubled): two open fans that together go once around vertex 0, so
-// the angles sum to 2 pi and only the link (unpaired neighbours) shows they are two fans.
+// they cross once and only the link (unpaired neighbours) shows they are two fans.
 TEST(ClosedFans, TwoOpenFansAroundOneVertexAreFoundByTheirLink) {
   Mesh m;
   m.positions.push_back({0, 0, 0});
@@ -133,16 +138,57 @@ TEST(ClosedFans, TwoOpenFansAroundOneVertexAreFoundByTheirLink) {
   EXPECT_NEAR(reference::angle_deg(n[0], reference::to_d(n[3 * 4])), 16.0, 1e-3);
 }
 
-// A flat disk of n triangles: its center is one closed fan, taken from the sums below 4096
-// corners and grouped from there on (the bound on the angle sum's error).
-TEST(ClosedFans, VerticesWithManyCornersAreGrouped) {
-  for (std::uint32_t n : {4095u, 4096u}) {
+// A flat disk of n triangles: its center is one closed fan, taken from the sums at any valence
+// (the count of crossings is exact; an angle sum's error would grow with the corners).
+TEST(ClosedFans, OneFanOfAnyValenceIsTakenFromTheSums) {
+  for (std::uint32_t n : {3u, 4096u, 20000u}) {
     Mesh m;
     m.positions.push_back({0, 0, 0});
     add_ring(m, 0, n, 1.0f, 0.0);
     const detail::ClosedFanReport r = expect_agrees(m, crease(30), std::to_string(n) + " corners");
-    EXPECT_EQ(r.grouped, n == 4095 ? n : n + 1) << n;  // the outer vertices are open fans
+    EXPECT_EQ(r.grouped, n) << n;  // the outer vertices are open fans
   }
+}
+
+// The reference line of a vertex with normal +z or -z is the x axis (r = (0, -u.z, u.y)); a
+// square fan whose neighbours lie on it exactly, at (1, 0) and (-1, 0), with side values +0 and
+// -0 depending on the corner that computes them, is still counted as crossing once: each
+// neighbour's side is decided the same way at both its corners. Also flipped (u = -z), and
+// turned by 45 degrees so that no neighbour is on the line.
+TEST(ClosedFans, NeighboursOnTheReferenceLineAreCountedOnce) {
+  for (const bool flip : {false, true})
+    for (const bool turned : {false, true}) {
+      Mesh m;
+      m.positions.push_back({0, 0, 0});
+      const float h = std::sqrt(0.5f);
+      if (turned)
+        m.positions.insert(m.positions.end(), {{h, h, 0}, {-h, h, 0}, {-h, -h, 0}, {h, -h, 0}});
+      else
+        m.positions.insert(m.positions.end(), {{1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}});
+      for (std::uint32_t i = 0; i < 4; ++i) {
+        // The center as corner 0, 1, 2 and 0 of its faces: its edges come negated from some.
+        std::array<std::uint32_t, 3> face{0, 1 + i, 1 + (i + 1) % 4};
+        if (flip) std::swap(face[1], face[2]);
+        std::rotate(face.begin(), face.begin() + (3 - i % 3) % 3, face.end());
+        m.indices.insert(m.indices.end(), face.begin(), face.end());
+      }
+      const std::string what = std::string(flip ? "-z" : "+z") + (turned ? " turned" : "");
+      const detail::ClosedFanReport r = expect_agrees(m, crease(30), what);
+      EXPECT_EQ(r.grouped, 4u) << what;  // only the four open outer vertices
+    }
+}
+
+// A sliver in a closed fan (two neighbours 1e-6 rad apart seen from the center): its turn is
+// below the margin that makes the count exact, so the center is grouped -- with the same
+// normals, which the grouping gives it anyway.
+TEST(ClosedFans, SliverFacesSendTheirVerticesToTheGrouping) {
+  Mesh m;
+  m.positions.push_back({0, 0, 0});
+  for (const double a : {0.0, 1e-6, 2.0, 4.0}) m.positions.push_back({float(std::cos(a)), float(std::sin(a)), 0.0f});
+  for (std::uint32_t i = 0; i < 4; ++i) m.indices.insert(m.indices.end(), {0, 1 + i, 1 + (i + 1) % 4});
+  ASSERT_NE(m.positions[1].y, m.positions[2].y);  // not degenerate: a real, thin face
+  const detail::ClosedFanReport r = expect_agrees(m, crease(30), "sliver");
+  EXPECT_EQ(r.grouped, 5u);  // the center too
 }
 
 // The corner lists of a few vertices (what the grouping gets when few are left to it): those of
@@ -223,6 +269,37 @@ TEST(ClosedFans, RandomlyDamagedMeshesGiveTheGroupingsAnswer) {
   // Both kinds of vertex occur: most take the shortcut, the damaged ones are grouped.
   EXPECT_GT(grouped, vertices / 50);
   EXPECT_LT(grouped, vertices / 2);
+}
+
+// A mesh large enough for the pass to split its faces between threads, each summing into its
+// own words that are then combined: with holes, pinched vertices and flipped faces spread over
+// it, the result on one thread and on all of them is the grouping's, bitwise.
+TEST(ClosedFans, ThreadsCombiningTheirWordsGiveTheSameAnswer) {
+  Mesh m = icosphere(7);  // 327,680 faces: 20 shares of the pass
+  std::mt19937_64 random(7);
+  const auto faces = std::uint32_t(m.indices.size() / 3);
+  for (int k = 0; k < 300; ++k) {
+    const std::uint32_t f = std::uniform_int_distribution<std::uint32_t>(0, faces - 1)(random);
+    if (k % 3 == 0) std::swap(m.indices[3 * f + 1], m.indices[3 * f + 2]);           // flipped
+    if (k % 3 == 1) m.indices[3 * f] = m.indices[3 * ((f + faces / 2) % faces)];     // pinched
+    if (k % 3 == 2) m.indices[3 * f + 1] = m.indices[3 * f + 2] = m.indices[3 * f];  // collapsed
+  }
+  std::vector<Vec3> first;
+  std::size_t grouped = 0;
+  for (const int threads : {1, 0}) {
+    std::unique_ptr<tbb::global_control> limit;
+    if (threads > 0)
+      limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+    const detail::ClosedFanReport r = expect_agrees(m, crease(30), std::to_string(threads) + " threads");
+    EXPECT_GT(r.grouped, 300u);
+    if (grouped) EXPECT_EQ(r.grouped, grouped);
+    grouped = r.grouped;
+    const std::vector<Vec3> out = corner_normals(m.view(), crease(30));
+    if (first.empty())
+      first = out;
+    else
+      EXPECT_TRUE(out == first);
+  }
 }
 
 TEST(ClosedFans, AppliesOnlyWhereItCan) {

@@ -1,5 +1,5 @@
-// normals_bench: normalkit's face normals, vertex normals and Topology build on large
-// generated meshes, on 1 and 2 threads (Google Benchmark).
+// normals_bench: normalkit's face normals, vertex normals, corner normals (crease 30) and
+// Topology build on large generated meshes, on 1 and 2 threads (Google Benchmark).
 //
 //   build-bench/nk_normals_bench [--benchmark_filter=REGEX] [--benchmark_repetitions=N]
 //
@@ -24,6 +24,7 @@
 #include <memory>
 #include <string>
 
+#include "normalkit/corners.hpp"
 #include "normalkit/generate.hpp"
 #include "normalkit/normals.hpp"
 #include "normalkit/topology.hpp"
@@ -114,6 +115,27 @@ void vertex_normals_reused_topology(benchmark::State& state, const MeshCase& c, 
   set_counters(state, mesh, out.size());
 }
 
+// Corner normals at a 30-degree crease (area weighting), from scratch or over the reused
+// Topology: one output vector per corner.
+void corner_normals(benchmark::State& state, const MeshCase& c, bool reuse, int threads) {
+  const nk::Mesh& mesh = prepared(c).mesh;
+  std::vector<nk::Vec3> out(mesh.indices.size());
+  nk::CornerOptions options;
+  options.weighting = nk::Weighting::Area;
+  options.sharp.crease_angle_degrees = 30.0f;
+  const nk::Topology* topology = reuse ? &topology_of(c) : nullptr;
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+  for (auto _ : state) {
+    if (topology)
+      nk::corner_normals(*topology, mesh.positions, out, options);
+    else
+      nk::corner_normals(mesh.view(), out, options);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  set_counters(state, mesh, out.size());
+}
+
 void topology_build(benchmark::State& state, const MeshCase& c, int threads) {
   const nk::Mesh& mesh = prepared(c).mesh;
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
@@ -153,6 +175,10 @@ int main(int argc, char** argv) {
         add("vertex_normals_reused_topology" + tail,
             [&c, w, threads](benchmark::State& s) { vertex_normals_reused_topology(s, c, w, threads); });
       }
+      add("corner_normals/" + c.name + "/crease30" + suffix,
+          [&c, threads](benchmark::State& s) { corner_normals(s, c, false, threads); });
+      add("corner_normals_reused_topology/" + c.name + "/crease30" + suffix,
+          [&c, threads](benchmark::State& s) { corner_normals(s, c, true, threads); });
       add("topology_build/" + c.name + suffix, [&c, threads](benchmark::State& s) { topology_build(s, c, threads); });
     }
   }

@@ -362,6 +362,7 @@ void run_normals(const NormalsArguments& arguments) {
       timings.run("split", "splitting UV seams", [&] { mesh = split_vertices(std::move(mesh), corner_normals).mesh; });
     }
   }
+  release_scratch_memory();  // the computing is done: the pool's scratch would only add to the peak
   timings.run("write", "writing " + arguments.output, [&] { write_mesh(arguments.output, mesh); });
   std::printf("%s: %zu vertices, %zu faces, %s -> %s\n", arguments.input.c_str(), mesh.vertex_count(), mesh.face_count(),
               describe_normals(arguments, options).c_str(), arguments.output.c_str());

@@ -79,20 +79,42 @@ void HugePageAllocator<T>::deallocate(T* p, std::size_t) noexcept {
   release_large(p);
 }
 
+// Scratch memory that is kept for reuse. Each call of the library's one-shot functions
+// allocates its scratch afresh (vertex normals, sums, flags: tens of MB on a 5 M-triangle mesh),
+// and what the allocator hands back for it varies: memory already touched as 4 KiB pages (which
+// the huge-page advice does not convert), or fresh pages the kernel must zero. On this
+// project's VM that made the same corner-normal call take 54 or 82 ms depending on what the
+// process had allocated before (docs/normals.md, Memory). So scratch of at least
+// large_allocation_bytes returns to a pool on release and is handed out again for a request of
+// between half its size and its size, already on huge pages and faulted in. The pool holds at
+// most scratch_pool_bytes (the oldest blocks are freed first) until release_scratch_memory(),
+// which a program calls when it is done computing (the CLI does, before writing its output).
+inline constexpr std::size_t scratch_pool_bytes = std::size_t(512) << 20;
+
+// nullptr when out of memory.
+void* acquire_scratch(std::size_t bytes) noexcept;
+void release_scratch(void* p, std::size_t bytes) noexcept;
+// Frees the scratch the pool holds; the next calls allocate afresh.
+void release_scratch_memory() noexcept;
+// The bytes the pool holds now.
+std::size_t scratch_memory_held() noexcept;
+
 struct LargeRelease {
-  void operator()(void* p) const noexcept { release_large(p); }
+  std::size_t bytes = 0;
+  void operator()(void* p) const noexcept { release_scratch(p, bytes); }
 };
 
 template <typename T>
 using LargeBuffer = std::unique_ptr<T[], LargeRelease>;
 
-// n uninitialised elements of an implicit-lifetime type (float, Vec3, ...); std::bad_alloc when
-// out of memory.
+// n uninitialised elements of an implicit-lifetime type (float, Vec3, ...) from the scratch
+// pool; std::bad_alloc when out of memory.
 template <typename T>
 LargeBuffer<T> make_large_buffer(std::size_t n) {
   static_assert(std::is_trivially_copyable_v<T> && std::is_trivially_destructible_v<T>);
   if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
-  LargeBuffer<T> buffer(static_cast<T*>(allocate_large(n * sizeof(T))));
+  const std::size_t bytes = n * sizeof(T);
+  LargeBuffer<T> buffer(static_cast<T*>(acquire_scratch(bytes)), LargeRelease{bytes});
   if (!buffer) throw std::bad_alloc();
   return buffer;
 }

@@ -1,5 +1,8 @@
 // nk::allocate_large and HugePageAllocator: usable memory of the asked size, 2 MiB aligned from
 // large_allocation_bytes up, ordinary below; containers built on it behave like std::vector.
+// The scratch pool behind make_large_buffer: a released block is handed out again for requests
+// of half its size up to its size, small blocks bypass it, it frees its oldest blocks beyond
+// scratch_pool_bytes, and release_scratch_memory empties it.
 #include <cstdint>
 #include <cstring>
 #include <vector>
@@ -78,6 +81,49 @@ TEST(HugePages, LargeBufferHoldsItsElementsAndRejectsOverflowingSizes) {
   for (std::size_t i = 0; i < n; ++i) buffer[i] = {float(i), 0, 0};
   EXPECT_EQ(buffer[n - 1].x, float(n - 1));
   EXPECT_THROW((void)make_large_buffer<Vec3>(std::size_t(-1) / 4), std::bad_array_new_length);
+}
+
+TEST(ScratchPool, AReleasedBlockServesRequestsFromHalfItsSizeToItsSize) {
+  release_scratch_memory();
+  constexpr std::size_t mb = std::size_t(1) << 20;
+  float* first = nullptr;
+  {
+    LargeBuffer<float> a = make_large_buffer<float>(10 * mb / sizeof(float));  // 10 MiB
+    first = a.get();
+    a[0] = 1;
+  }
+  EXPECT_EQ(scratch_memory_held(), 10 * mb);
+  {
+    LargeBuffer<float> bigger = make_large_buffer<float>(11 * mb / sizeof(float));  // too big for it
+    EXPECT_NE(bigger.get(), first);
+    EXPECT_EQ(scratch_memory_held(), 10 * mb);
+  }
+  EXPECT_EQ(scratch_memory_held(), 22 * mb);  // both held now (11 MiB rounds to 12)
+  {
+    // 5 MiB (6 in whole huge pages): the 10 and the 12 MiB blocks fit, the smaller is taken.
+    LargeBuffer<std::uint8_t> half = make_large_buffer<std::uint8_t>(5 * mb);
+    EXPECT_EQ(static_cast<void*>(half.get()), static_cast<void*>(first));
+    EXPECT_EQ(scratch_memory_held(), 12 * mb);
+    LargeBuffer<std::uint8_t> third = make_large_buffer<std::uint8_t>(4 * mb);  // a third of 12: fresh
+    EXPECT_EQ(scratch_memory_held(), 12 * mb);
+  }
+  release_scratch_memory();
+  EXPECT_EQ(scratch_memory_held(), 0u);
+}
+
+TEST(ScratchPool, SmallBlocksBypassItAndItStaysUnderItsLimit) {
+  release_scratch_memory();
+  { LargeBuffer<float> small = make_large_buffer<float>(1000); }
+  EXPECT_EQ(scratch_memory_held(), 0u);
+  constexpr std::size_t block = std::size_t(100) << 20;
+  {
+    std::vector<LargeBuffer<std::uint8_t>> many;
+    for (std::size_t held = 0; held <= scratch_pool_bytes; held += block)
+      many.push_back(make_large_buffer<std::uint8_t>(block));
+  }
+  EXPECT_LE(scratch_memory_held(), scratch_pool_bytes);
+  EXPECT_GE(scratch_memory_held(), scratch_pool_bytes - block);
+  release_scratch_memory();
 }
 
 }  // namespace

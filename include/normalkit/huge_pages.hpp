@@ -91,17 +91,18 @@ void HugePageAllocator<T>::deallocate(T* p, std::size_t) noexcept {
 // which a program calls when it is done computing (the CLI does, before writing its output).
 inline constexpr std::size_t scratch_pool_bytes = std::size_t(512) << 20;
 
-// nullptr when out of memory.
-void* acquire_scratch(std::size_t bytes) noexcept;
-void release_scratch(void* p, std::size_t bytes) noexcept;
+// At least `bytes` of scratch, nullptr when out of memory; block_bytes is set to the size of the
+// block, which release_scratch takes back.
+void* acquire_scratch(std::size_t bytes, std::size_t& block_bytes) noexcept;
+void release_scratch(void* p, std::size_t block_bytes) noexcept;
 // Frees the scratch the pool holds; the next calls allocate afresh.
 void release_scratch_memory() noexcept;
 // The bytes the pool holds now.
 std::size_t scratch_memory_held() noexcept;
 
 struct LargeRelease {
-  std::size_t bytes = 0;
-  void operator()(void* p) const noexcept { release_scratch(p, bytes); }
+  std::size_t block_bytes = 0;
+  void operator()(void* p) const noexcept { release_scratch(p, block_bytes); }
 };
 
 template <typename T>
@@ -113,8 +114,9 @@ template <typename T>
 LargeBuffer<T> make_large_buffer(std::size_t n) {
   static_assert(std::is_trivially_copyable_v<T> && std::is_trivially_destructible_v<T>);
   if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
-  const std::size_t bytes = n * sizeof(T);
-  LargeBuffer<T> buffer(static_cast<T*>(acquire_scratch(bytes)), LargeRelease{bytes});
+  std::size_t block_bytes = 0;
+  T* memory = static_cast<T*>(acquire_scratch(n * sizeof(T), block_bytes));  // before block_bytes is read
+  LargeBuffer<T> buffer(memory, LargeRelease{block_bytes});
   if (!buffer) throw std::bad_alloc();
   return buffer;
 }

@@ -1,9 +1,9 @@
 // See normalkit/huge_pages.hpp for why large arrays ask for transparent huge pages.
 #include "normalkit/huge_pages.hpp"
 
-#include <algorithm>
 #include <cstdlib>
 #include <mutex>
+#include <new>
 #include <vector>
 
 #if defined(__linux__)
@@ -34,8 +34,8 @@ namespace {
 
 constexpr std::size_t huge_page_bytes = std::size_t(2) << 20;
 
-// Blocks of at least large_allocation_bytes, with the size they were allocated for rounded up to
-// whole huge pages (what allocate_large gave them).
+// Blocks of at least large_allocation_bytes, with their size: what they were first allocated
+// for, rounded up to whole huge pages.
 struct Block {
   void* memory;
   std::size_t bytes;
@@ -46,33 +46,36 @@ struct ScratchPool {
   std::vector<Block> blocks;
   std::size_t held = 0;
 
-  // The smallest block of at least `bytes` and at most twice that, taken out; nullptr if none.
-  void* take(std::size_t bytes) {
+  // The smallest block of at least `bytes` and at most twice that, taken out; an empty Block
+  // if none.
+  Block take(std::size_t bytes) {
     std::lock_guard lock(mutex);
     auto best = blocks.end();
     for (auto b = blocks.begin(); b != blocks.end(); ++b)
       if (b->bytes >= bytes && b->bytes <= 2 * bytes && (best == blocks.end() || b->bytes < best->bytes)) best = b;
-    if (best == blocks.end()) return nullptr;
-    void* memory = best->memory;
-    held -= best->bytes;
+    if (best == blocks.end()) return {nullptr, 0};
+    const Block taken = *best;
+    held -= taken.bytes;
     blocks.erase(best);
-    return memory;
+    return taken;
   }
 
-  // Keeps the block, freeing the oldest ones held while more than scratch_pool_bytes would be.
+  // Keeps the block, freeing the oldest ones held while more than scratch_pool_bytes would be
+  // (and the block itself if the list cannot grow).
   void give(void* memory, std::size_t bytes) {
-    std::vector<Block> evicted;
-    {
-      std::lock_guard lock(mutex);
+    std::lock_guard lock(mutex);
+    try {
       blocks.push_back({memory, bytes});
-      held += bytes;
-      while (held > scratch_pool_bytes) {
-        evicted.push_back(blocks.front());
-        held -= blocks.front().bytes;
-        blocks.erase(blocks.begin());
-      }
+    } catch (const std::bad_alloc&) {
+      release_large(memory);
+      return;
     }
-    for (const Block& b : evicted) release_large(b.memory);
+    held += bytes;
+    while (held > scratch_pool_bytes) {
+      release_large(blocks.front().memory);
+      held -= blocks.front().bytes;
+      blocks.erase(blocks.begin());
+    }
   }
 
   void clear() {
@@ -96,18 +99,24 @@ std::size_t pooled_size(std::size_t bytes) { return (bytes + huge_page_bytes - 1
 
 }  // namespace
 
-void* acquire_scratch(std::size_t bytes) noexcept {
+void* acquire_scratch(std::size_t bytes, std::size_t& block_bytes) noexcept {
+  block_bytes = bytes;
   if (bytes < large_allocation_bytes) return allocate_large(bytes);
   const std::size_t rounded = pooled_size(bytes);
   if (rounded < bytes) return nullptr;  // overflow
-  if (void* reused = pool().take(rounded)) return reused;
+  const Block reused = pool().take(rounded);
+  if (reused.memory) {
+    block_bytes = reused.bytes;
+    return reused.memory;
+  }
+  block_bytes = rounded;
   return allocate_large(rounded);
 }
 
-void release_scratch(void* p, std::size_t bytes) noexcept {
+void release_scratch(void* p, std::size_t block_bytes) noexcept {
   if (!p) return;
-  if (bytes < large_allocation_bytes) return release_large(p);
-  pool().give(p, pooled_size(bytes));
+  if (block_bytes < large_allocation_bytes) return release_large(p);
+  pool().give(p, block_bytes);
 }
 
 void release_scratch_memory() noexcept { pool().clear(); }

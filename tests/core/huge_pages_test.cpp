@@ -107,6 +107,7 @@ TEST(ScratchPool, AReleasedBlockServesRequestsFromHalfItsSizeToItsSize) {
     LargeBuffer<std::uint8_t> third = make_large_buffer<std::uint8_t>(4 * mb);  // a third of 12: fresh
     EXPECT_EQ(scratch_memory_held(), 12 * mb);
   }
+  EXPECT_EQ(scratch_memory_held(), 26 * mb);  // each block back at its own size: 12 + 10 + 4
   release_scratch_memory();
   EXPECT_EQ(scratch_memory_held(), 0u);
 }

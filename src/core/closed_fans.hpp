@@ -49,7 +49,8 @@
 // neighbours do not pair up passes only if the sums of h over its next and over its previous
 // vertices collide mod 2^62, about 2^-62 per vertex for meshes not constructed against this
 // fixed h. Such a vertex would get its vertex normal, which still lies within the cone of all
-// its faces, instead of its fans' normals.
+// its faces, instead of its fans' normals. (So would a vertex with corners whose word ended at
+// zero, taken for one without corners: no crossing with link == 0 needs the same collision.)
 #pragma once
 
 #include <cstddef>

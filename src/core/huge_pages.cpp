@@ -11,15 +11,24 @@
 #endif
 
 namespace nk {
+namespace {
+
+constexpr std::size_t huge_page_bytes = std::size_t(2) << 20;
+
+// bytes rounded up to whole huge pages; less than bytes when that overflows.
+std::size_t round_to_huge_pages(std::size_t bytes) {
+  return (bytes + huge_page_bytes - 1) / huge_page_bytes * huge_page_bytes;
+}
+
+}  // namespace
 
 void* allocate_large(std::size_t bytes) noexcept {
   if (bytes == 0) bytes = 1;
   if (bytes < large_allocation_bytes) return std::malloc(bytes);
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr std::size_t huge_page = std::size_t(2) << 20;
-  const std::size_t rounded = (bytes + huge_page - 1) / huge_page * huge_page;
+  const std::size_t rounded = round_to_huge_pages(bytes);
   if (rounded < bytes) return nullptr;  // overflow
-  void* p = std::aligned_alloc(huge_page, rounded);
+  void* p = std::aligned_alloc(huge_page_bytes, rounded);
   // Advice only: if the kernel has THP off, the memory is ordinary pages, which is still correct.
   if (p) (void)madvise(p, rounded, MADV_HUGEPAGE);
   return p;
@@ -31,8 +40,6 @@ void* allocate_large(std::size_t bytes) noexcept {
 void release_large(void* p) noexcept { std::free(p); }
 
 namespace {
-
-constexpr std::size_t huge_page_bytes = std::size_t(2) << 20;
 
 // Blocks of at least large_allocation_bytes, with their size: what they were first allocated
 // for, rounded up to whole huge pages.
@@ -95,14 +102,12 @@ ScratchPool& pool() {
   return *instance;
 }
 
-std::size_t pooled_size(std::size_t bytes) { return (bytes + huge_page_bytes - 1) / huge_page_bytes * huge_page_bytes; }
-
 }  // namespace
 
 void* acquire_scratch(std::size_t bytes, std::size_t& block_bytes) noexcept {
   block_bytes = bytes;
   if (bytes < large_allocation_bytes) return allocate_large(bytes);
-  const std::size_t rounded = pooled_size(bytes);
+  const std::size_t rounded = round_to_huge_pages(bytes);
   if (rounded < bytes) return nullptr;  // overflow
   const Block reused = pool().take(rounded);
   if (reused.memory) {

@@ -117,7 +117,10 @@ struct alignas(64) CornerBatch {
     // one_fan_vertices.cpp's within_cone on the same expressions.
     const bool ok = (squared > 0) & (along > 0) & (along * along >= cone_cos2 * squared) & (along >= margin);
     // The side values (closed_fans.hpp): r = (-u.y, u.x, 0) or, near the z axis, (0, -u.z, u.y);
-    // both are exactly orthogonal to u and at least 1/2 long.
+    // both are exactly orthogonal to u and at least 1/2 long. The same expression for both
+    // edges, so that a neighbour's value is the same whichever corner computes it; written out
+    // twice because as a shared helper (a lambda or a function) GCC 12 no longer vectorises
+    // compute(), which made the call 20% slower.
     const bool xy = u.x * u.x + u.y * u.y >= 0.25f;
     const float side_next = xy ? next.y * u.x - next.x * u.y : next.z * u.y - next.y * u.z;
     const float side_previous = xy ? previous.y * u.x - previous.x * u.y : previous.z * u.y - previous.y * u.z;
@@ -155,8 +158,9 @@ struct FacePass {
 // associative, so the faces need no partition by vertex: each thread adds its share of faces
 // into a word array of its own (made on the thread's first share, so a single thread has just
 // one), and the arrays are combined by the same operation. Partitioned by vertex ranges like
-// the sums, every range rescanned the faces that reach into it -- on the 5.2 M sphere, twice
-// the faces in all -- and two threads took 80-95 ms against 70 for one.
+// the sums, every range rescanned the blocks of faces that reach into it -- on the 5.2 M sphere,
+// 2234 block visits for 1280 blocks with 8 ranges -- and two threads took 80-95 ms against 70
+// for one.
 std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertices, std::uint8_t* grouped) {
   using States = LargeBuffer<FanState>;
   tbb::enumerable_thread_specific<States> per_thread([vertices] {

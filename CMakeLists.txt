@@ -37,6 +37,10 @@ if(NK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(NK_SANITIZE_BUILD)
+  # After the build type's flags, so these win: -O1 -g1 compiles in half the time of
+  # RelWithDebInfo's -O2 -g (measured: 15.8 against 28.7 s for src/io/obj.cpp), and this build
+  # is the longest step of CI; -g1 keeps the line tables the sanitizers' reports need.
+  add_compile_options(-O1 -g1)
 endif()
 # No fused multiply-add contraction: a*b - c*d must round the same whichever operand order the
 # source uses, so that flipping a face's winding negates its cross product exactly and results

@@ -12,12 +12,30 @@
 //   streaming/copy          the bytes the computation must move, streamed (the floor)
 //   normalkit/area          nk::vertex_normals, area weighting, validation and all, 1 thread
 //
+// and what the scatter is bound by (each of these rules one explanation out or in):
+//
+//   scatter/cross/streams:N the faces cut into N parts, interleaved in one loop, each part into
+//                           sums of its own: if chains of load-add-stores on the vertices that
+//                           consecutive faces share held the loop up, this would be faster
+//   scatter/cross/small     the area-weighted sum on the 20,480-triangle sphere, whose data stay
+//                           in L1 and L2: per face against scatter/cross, the part memory plays
+//   scatter/cross/masked16  one 16-byte masked load and store per vertex instead of three scalar
+//                           ones (AVX-512 builds only)
+//   scatter/cross/twice     two threads at once, each the whole scatter/cross into sums of its
+//                           own, reading the same faces at the same time (offset:0) or the
+//                           second starting half a mesh later (offset:1): how much running both
+//                           vCPUs slows each (the time is per thread)
+//
 // docs/benchmarks.md uses these to say why the area-weighted target of the performance issue is
 // out of reach for a scatter: the first line alone is slower than the target.
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
+#include <tbb/parallel_invoke.h>
 
 #include <cmath>
+#ifdef __AVX512F__
+#include <immintrin.h>
+#endif
 #include <cstring>
 #include <vector>
 
@@ -31,9 +49,16 @@ const nk::Mesh& sphere() {
   return mesh;
 }
 
-void set_rate(benchmark::State& state) {
+const nk::Mesh& small_sphere() {
+  static const nk::Mesh mesh = nk::icosphere(5);
+  return mesh;
+}
+
+void set_rate(benchmark::State& state, const nk::Mesh& mesh = sphere()) {
   state.counters["triangles/s"] =
-      benchmark::Counter(double(sphere().face_count()), benchmark::Counter::kIsIterationInvariantRate);
+      benchmark::Counter(double(mesh.face_count()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["time/face"] = benchmark::Counter(
+      double(mesh.face_count()), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 void scatter_constant(benchmark::State& state) {
@@ -52,32 +77,121 @@ void scatter_constant(benchmark::State& state) {
   set_rate(state);
 }
 
+// The area term of face v (the cross product of two of its edges), added into its vertices'
+// sums; with WithLength also its length into their length sums.
 template <bool WithLength>
-void scatter_cross(benchmark::State& state) {
-  const nk::Mesh& mesh = sphere();
+inline void add_cross(const nk::Vec3* p, const std::uint32_t* v, nk::Vec3* sums, float* lengths) {
+  const nk::Vec3 a = p[v[0]], b = p[v[1]], c = p[v[2]];
+  const float e1x = b.x - a.x, e1y = b.y - a.y, e1z = b.z - a.z;
+  const float e2x = c.x - a.x, e2y = c.y - a.y, e2z = c.z - a.z;
+  const float nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
+  float length = 0;
+  if constexpr (WithLength) length = std::sqrt(nx * nx + ny * ny + nz * nz);
+  for (int k = 0; k < 3; ++k) {
+    nk::Vec3& s = sums[v[k]];
+    s.x += nx, s.y += ny, s.z += nz;
+    if constexpr (WithLength) lengths[v[k]] += length;
+  }
+}
+
+template <bool WithLength>
+void scatter_cross(benchmark::State& state, const nk::Mesh& mesh) {
   std::vector<nk::Vec3> sums(mesh.vertex_count());
   std::vector<float> lengths(WithLength ? mesh.vertex_count() : 0);
-  const nk::Vec3* p = mesh.positions.data();
-  const std::uint32_t* indices = mesh.indices.data();
   for (auto _ : state) {
     std::fill(sums.begin(), sums.end(), nk::Vec3{});
     std::fill(lengths.begin(), lengths.end(), 0.0f);
+    for (std::size_t f = 0; f < mesh.face_count(); ++f)
+      add_cross<WithLength>(mesh.positions.data(), mesh.indices.data() + 3 * f, sums.data(), lengths.data());
+    benchmark::DoNotOptimize(sums.data());
+    benchmark::DoNotOptimize(lengths.data());
+    benchmark::ClobberMemory();
+  }
+  set_rate(state, mesh);
+}
+
+template <bool WithLength>
+void scatter_cross_sphere(benchmark::State& state) {
+  scatter_cross<WithLength>(state, sphere());
+}
+
+void scatter_cross_small(benchmark::State& state) { scatter_cross<false>(state, small_sphere()); }
+
+// The faces in N equal parts, face i of every part in one iteration, each part into its own
+// sums (so each vertex still sums its faces in order, and the parts' chains are independent).
+template <int N>
+void scatter_cross_streams(benchmark::State& state) {
+  const nk::Mesh& mesh = sphere();
+  std::vector<std::vector<nk::Vec3>> sums(N, std::vector<nk::Vec3>(mesh.vertex_count()));
+  const std::size_t part = mesh.face_count() / N;
+  for (auto _ : state) {
+    for (auto& s : sums) std::fill(s.begin(), s.end(), nk::Vec3{});
+    for (std::size_t f = 0; f < part; ++f)
+      for (int k = 0; k < N; ++k)
+        add_cross<false>(mesh.positions.data(), mesh.indices.data() + 3 * (f + k * part), sums[k].data(), nullptr);
+    for (auto& s : sums) benchmark::DoNotOptimize(s.data());
+    benchmark::ClobberMemory();
+  }
+  set_rate(state);
+}
+
+#ifdef __AVX512F__
+// scatter/cross with each 12-byte position and sum moved by one masked 16-byte access.
+void scatter_cross_masked16(benchmark::State& state) {
+  const nk::Mesh& mesh = sphere();
+  std::vector<float> sums(3 * mesh.vertex_count());
+  const float* p = &mesh.positions[0].x;
+  const std::uint32_t* indices = mesh.indices.data();
+  const __mmask8 xyz = 0b111;
+  for (auto _ : state) {
+    std::fill(sums.begin(), sums.end(), 0.0f);
     for (std::size_t f = 0; f < mesh.face_count(); ++f) {
       const std::uint32_t* v = indices + 3 * f;
-      const nk::Vec3 a = p[v[0]], b = p[v[1]], c = p[v[2]];
-      const float e1x = b.x - a.x, e1y = b.y - a.y, e1z = b.z - a.z;
-      const float e2x = c.x - a.x, e2y = c.y - a.y, e2z = c.z - a.z;
-      const float nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
-      float length = 0;
-      if constexpr (WithLength) length = std::sqrt(nx * nx + ny * ny + nz * nz);
+      const __m128 a = _mm_maskz_loadu_ps(xyz, p + 3 * v[0]);
+      const __m128 e1 = _mm_sub_ps(_mm_maskz_loadu_ps(xyz, p + 3 * v[1]), a);
+      const __m128 e2 = _mm_sub_ps(_mm_maskz_loadu_ps(xyz, p + 3 * v[2]), a);
+      // e1 x e2 = (e1 * e2.yzx - e1.yzx * e2).yzx
+      const __m128 e1_yzx = _mm_shuffle_ps(e1, e1, _MM_SHUFFLE(3, 0, 2, 1));
+      const __m128 e2_yzx = _mm_shuffle_ps(e2, e2, _MM_SHUFFLE(3, 0, 2, 1));
+      const __m128 t = _mm_sub_ps(_mm_mul_ps(e1, e2_yzx), _mm_mul_ps(e1_yzx, e2));
+      const __m128 n = _mm_shuffle_ps(t, t, _MM_SHUFFLE(3, 0, 2, 1));
       for (int k = 0; k < 3; ++k) {
-        nk::Vec3& s = sums[v[k]];
-        s.x += nx, s.y += ny, s.z += nz;
-        if constexpr (WithLength) lengths[v[k]] += length;
+        float* s = sums.data() + 3 * v[k];
+        _mm_mask_storeu_ps(s, xyz, _mm_add_ps(_mm_maskz_loadu_ps(xyz, s), n));
       }
     }
     benchmark::DoNotOptimize(sums.data());
-    benchmark::DoNotOptimize(lengths.data());
+    benchmark::ClobberMemory();
+  }
+  set_rate(state);
+}
+#endif
+
+// scatter/cross run by two threads at once, each over the whole mesh into its own sums; the
+// time is per thread (each thread's own loop), to set against scatter/cross on one.
+void scatter_cross_twice(benchmark::State& state) {
+  const nk::Mesh& mesh = sphere();
+  std::vector<nk::Vec3> sums[2] = {std::vector<nk::Vec3>(mesh.vertex_count()),
+                                   std::vector<nk::Vec3>(mesh.vertex_count())};
+  for (auto _ : state) {
+    tbb::parallel_invoke(
+        [&] {
+          std::fill(sums[0].begin(), sums[0].end(), nk::Vec3{});
+          for (std::size_t f = 0; f < mesh.face_count(); ++f)
+            add_cross<false>(mesh.positions.data(), mesh.indices.data() + 3 * f, sums[0].data(), nullptr);
+        },
+        [&] {
+          // offset:1 -- from the middle of the mesh on, so that the two threads do not read the
+          // same data at the same time.
+          std::fill(sums[1].begin(), sums[1].end(), nk::Vec3{});
+          const std::size_t faces = mesh.face_count(), start = state.range(0) ? faces / 2 : 0;
+          for (std::size_t f = start; f < faces; ++f)
+            add_cross<false>(mesh.positions.data(), mesh.indices.data() + 3 * f, sums[1].data(), nullptr);
+          for (std::size_t f = 0; f < start; ++f)
+            add_cross<false>(mesh.positions.data(), mesh.indices.data() + 3 * f, sums[1].data(), nullptr);
+        });
+    benchmark::DoNotOptimize(sums[0].data());
+    benchmark::DoNotOptimize(sums[1].data());
     benchmark::ClobberMemory();
   }
   set_rate(state);
@@ -115,8 +229,21 @@ void normalkit_area(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(scatter_constant)->Name("scatter/constant")->Unit(benchmark::kMillisecond);
-BENCHMARK(scatter_cross<false>)->Name("scatter/cross")->Unit(benchmark::kMillisecond);
-BENCHMARK(scatter_cross<true>)->Name("scatter/cross+length")->Unit(benchmark::kMillisecond);
+BENCHMARK(scatter_cross_sphere<false>)->Name("scatter/cross")->Unit(benchmark::kMillisecond);
+BENCHMARK(scatter_cross_sphere<true>)->Name("scatter/cross+length")->Unit(benchmark::kMillisecond);
+BENCHMARK(scatter_cross_streams<2>)->Name("scatter/cross/streams:2")->Unit(benchmark::kMillisecond);
+BENCHMARK(scatter_cross_streams<4>)->Name("scatter/cross/streams:4")->Unit(benchmark::kMillisecond);
+BENCHMARK(scatter_cross_small)->Name("scatter/cross/small")->Unit(benchmark::kMicrosecond);
+#ifdef __AVX512F__
+BENCHMARK(scatter_cross_masked16)->Name("scatter/cross/masked16")->Unit(benchmark::kMillisecond);
+#endif
+BENCHMARK(scatter_cross_twice)
+    ->Name("scatter/cross/twice")
+    ->ArgName("offset")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(streaming_copy)->Name("streaming/copy")->Unit(benchmark::kMillisecond);
 BENCHMARK(normalkit_area)->Name("normalkit/area")->Unit(benchmark::kMillisecond)->UseRealTime();
 

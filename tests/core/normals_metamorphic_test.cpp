@@ -324,7 +324,9 @@ auto with_threads(int threads, F&& f) {
 TEST(Metamorphic, ThreadCountDoesNotChangeAnyBit) {
   for (const Mesh* m : {&big_sphere(), &big_shuffled_sphere()}) {
     ASSERT_GE(m->face_count(), 500000u);
-    for (Weighting w : {Weighting::Angle, Weighting::InverseSqrtEdgeLength}) {
+    // Area and Uniform take the one-face-at-a-time loop, the others the batched one; on 2 and 7
+    // threads both skip the groups of faces a vertex range does not own, on 1 none.
+    for (Weighting w : {Weighting::Angle, Weighting::InverseSqrtEdgeLength, Weighting::Area, Weighting::Uniform}) {
       std::vector<Vec3> results[3];
       nk::Diagnostics diagnostics[3];
       const int threads[3] = {1, 2, 7};
@@ -351,6 +353,43 @@ TEST(Metamorphic, ThreadCountDoesNotChangeAnyBit) {
   with_threads(7, [&] { return nk::vertex_normals(p.view(), p7, with(Weighting::AreaAngle)); });
   EXPECT_EQ(first_difference(p1, p2), p1.size());
   EXPECT_EQ(first_difference(p1, p7), p1.size());
+}
+
+// A vertex range's task rescans the blocks that reach into it and skips, 16 faces (or one
+// batch of 64) at a time, the groups with no corner of its own. Here a grid of 2 x 300 x 300
+// triangles, vertices numbered row by row, has a few faces replaced by triangles reaching back
+// to vertex 0 (the first range's), one at each place a group can have it: its first, a middle
+// and its last face, a batch's last, and the mesh's very last face (a partial group). On two or
+// seven threads each must still reach vertex 0 (and its new neighbours), bit for bit as on one
+// thread, where a single range owns everything and nothing is skipped.
+TEST(Metamorphic, FacesReachingBackIntoAnotherRangeAreAddedWhereverTheySit) {
+  constexpr std::uint32_t n = 301;  // vertices per row
+  Mesh m;
+  for (std::uint32_t y = 0; y < n; ++y)
+    for (std::uint32_t x = 0; x < n; ++x)
+      m.positions.push_back({float(x), float(y), 0.01f * float((x * 7 + y * 13) % 11)});
+  for (std::uint32_t y = 0; y + 1 < n; ++y)
+    for (std::uint32_t x = 0; x + 1 < n; ++x) {
+      const std::uint32_t a = y * n + x;
+      m.indices.insert(m.indices.end(), {a, a + 1, a + n, a + 1, a + n + 1, a + n});
+    }
+  const std::size_t faces = m.indices.size() / 3;
+  ASSERT_GT(faces, 100000u);
+  for (const std::size_t f : {std::size_t(40960), std::size_t(60007), std::size_t(80015), std::size_t(100031),
+                              std::size_t(122943), faces - 1}) {
+    const std::uint32_t far = m.indices[3 * f];  // a vertex of the face it replaces
+    m.indices[3 * f] = 0, m.indices[3 * f + 1] = far, m.indices[3 * f + 2] = far + 1;
+  }
+  for (Weighting w : {Weighting::Area, Weighting::Angle}) {
+    std::vector<Vec3> results[3];
+    const int threads[3] = {1, 2, 7};
+    for (int k = 0; k < 3; ++k) {
+      results[k].resize(m.positions.size());
+      with_threads(threads[k], [&] { return nk::vertex_normals(m.view(), results[k], with(w)); });
+    }
+    EXPECT_EQ(first_difference(results[0], results[1]), results[0].size()) << weighting_label(w) << " 1 vs 2 threads";
+    EXPECT_EQ(first_difference(results[0], results[2]), results[0].size()) << weighting_label(w) << " 1 vs 7 threads";
+  }
 }
 
 TEST(Metamorphic, TopologyPathIsThreadCountIndependentToo) {

@@ -60,30 +60,21 @@ inline bool touches(const std::uint32_t* v, std::uint32_t first, std::uint32_t e
   return (v[0] >= first && v[0] < end) || (v[1] >= first && v[1] < end) || (v[2] >= first && v[2] < end);
 }
 
-// Calls body(g, g_end) for consecutive groups of `group` faces of [face_begin, face_end),
-// skipping, unless the task owns the whole block (`inside`), each group none of whose corners
-// lies in [first, end). A task rescans every block that reaches into its vertex range, and on a
-// mesh in first-use order most of such a block's faces are another range's, with a few that
-// reach back to old vertices (on the 5.2 M sphere with 8 ranges, 1.75 block visits per block):
-// one unsigned compare per index, which the compiler vectorises, skips those faces a group at
-// a time instead of testing each, and the batched weightings no longer evaluate them at all.
-template <typename Body>
-inline void for_touching_groups(const std::uint32_t* indices, std::size_t face_begin, std::size_t face_end,
-                                std::size_t group, bool inside, std::uint32_t first, std::uint32_t end,
-                                const Body& body) {
+// True when a corner of faces [g, g_end) lies in [first, end). A task rescans every block that
+// reaches into its vertex range, and on a mesh in first-use order most of such a block's faces
+// are another range's, with a few that reach back to old vertices (on the 5.2 M sphere with 8
+// ranges, 1.75 block visits per block). One unsigned compare per index, which the compiler
+// vectorises, lets the loops below skip those faces a group at a time instead of testing each,
+// and the batched weightings no longer evaluate them at all (docs/benchmarks.md).
+inline bool group_touches(const std::uint32_t* indices, std::size_t g, std::size_t g_end, std::uint32_t first,
+                          std::uint32_t end) {
   const std::uint32_t span = end - first;
-  for (std::size_t g = face_begin; g < face_end; g += group) {
-    const std::size_t g_end = std::min(face_end, g + group);
-    if (!inside) {
-      std::uint32_t any = 0;
-      for (std::size_t c = 3 * g; c < 3 * g_end; ++c) any |= std::uint32_t(indices[c] - first < span);
-      if (any == 0) continue;
-    }
-    body(g, g_end);
-  }
+  std::uint32_t any = 0;
+  for (std::size_t c = 3 * g; c < 3 * g_end; ++c) any |= std::uint32_t(indices[c] - first < span);
+  return any != 0;
 }
 
-// Faces per group of for_touching_groups in the one-face-at-a-time loops.
+// Faces per group of group_touches in the one-face-at-a-time loops (the batched ones use a batch).
 constexpr std::size_t touch_group = 16;
 
 // Faces [face_begin, face_end) of one block, one face at a time (Area, Uniform).
@@ -98,40 +89,41 @@ void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices
     // rounded, so that is the same float) instead of one per face: 10% of the Topology path's
     // time on one thread (measured on the 5.2 M sphere, docs/benchmarks.md).
     float largest_squared = target.largest * target.largest;
-    for_touching_groups(indices, face_begin, face_end, touch_group, inside, first, end,
-                        [&](std::size_t g, std::size_t g_end) {
-                          for (std::size_t f = g; f < g_end; ++f) {
-                            const std::uint32_t* v = indices + 3 * f;
-                            if (!inside && !touches(v, first, end)) continue;
-                            const Vec3 p0 = positions[v[0]];
-                            const Vec3 normal = cross((positions[v[1]] - p0) * scale, (positions[v[2]] - p0) * scale);
-                            const float squared = dot(normal, normal);
-                            if (!(squared > 0)) {  // triangle_terms' test: sqrt(x) > 0 exactly when x > 0
-                              if (v[0] >= first && v[0] < end) ++degenerate;
-                              continue;
-                            }
-                            largest_squared = std::max(largest_squared, squared);
-                            for (int k = 0; k < 3; ++k)
-                              if (inside || (v[k] >= first && v[k] < end)) target.sums[v[k]] += normal;
-                          }
-                        });
+    for (std::size_t g = face_begin; g < face_end; g += touch_group) {
+      const std::size_t g_end = std::min(face_end, g + touch_group);
+      if (!inside && !group_touches(indices, g, g_end, first, end)) continue;
+      for (std::size_t f = g; f < g_end; ++f) {
+        const std::uint32_t* v = indices + 3 * f;
+        if (!inside && !touches(v, first, end)) continue;
+        const Vec3 p0 = positions[v[0]];
+        const Vec3 normal = cross((positions[v[1]] - p0) * scale, (positions[v[2]] - p0) * scale);
+        const float squared = dot(normal, normal);
+        if (!(squared > 0)) {  // triangle_terms' test: sqrt(x) > 0 exactly when x > 0
+          if (v[0] >= first && v[0] < end) ++degenerate;
+          continue;
+        }
+        largest_squared = std::max(largest_squared, squared);
+        for (int k = 0; k < 3; ++k)
+          if (inside || (v[k] >= first && v[k] < end)) target.sums[v[k]] += normal;
+      }
+    }
     shared_target.largest = std::max(shared_target.largest, std::sqrt(largest_squared));
     return;
   }
-  for_touching_groups(indices, face_begin, face_end, touch_group, inside, first, end,
-                      [&](std::size_t g, std::size_t g_end) {
-                        for (std::size_t f = g; f < g_end; ++f) {
-                          const std::uint32_t* v = indices + 3 * f;
-                          if (!inside && !touches(v, first, end)) continue;
-                          FaceTerms<3> terms;
-                          if (!triangle_terms<W>(positions[v[0]], positions[v[1]], positions[v[2]], scale, terms)) {
-                            if (v[0] >= first && v[0] < end) ++degenerate;  // counted once, by the owner of corner 0
-                            continue;
-                          }
-                          add_triangle<Magnitudes>(v, terms.direction, terms.direction_length, terms.weight, inside,
-                                                   first, end, target);
-                        }
-                      });
+  for (std::size_t g = face_begin; g < face_end; g += touch_group) {
+    const std::size_t g_end = std::min(face_end, g + touch_group);
+    if (!inside && !group_touches(indices, g, g_end, first, end)) continue;
+    for (std::size_t f = g; f < g_end; ++f) {
+      const std::uint32_t* v = indices + 3 * f;
+      if (!inside && !touches(v, first, end)) continue;
+      FaceTerms<3> terms;
+      if (!triangle_terms<W>(positions[v[0]], positions[v[1]], positions[v[2]], scale, terms)) {
+        if (v[0] >= first && v[0] < end) ++degenerate;  // counted once, by the owner of corner 0
+        continue;
+      }
+      add_triangle<Magnitudes>(v, terms.direction, terms.direction_length, terms.weight, inside, first, end, target);
+    }
+  }
   shared_target.largest = target.largest;
 }
 
@@ -142,23 +134,22 @@ void accumulate_block_batched(const Vec3* positions, const std::uint32_t* indice
                               std::uint32_t end, SumTarget& shared_target, std::size_t& degenerate) {
   SumTarget target = shared_target;  // as in accumulate_block_scalar
   TriangleBatch batch;
-  for_touching_groups(indices, face_begin, face_end, TriangleBatch::capacity, inside, first, end,
-                      [&](std::size_t f0, std::size_t f0_end) {
-                        const std::size_t count = f0_end - f0;
-                        batch.load(positions, indices + 3 * f0, count);
-                        batch.compute<W>(count, scale);
-                        for (std::size_t i = 0; i < count; ++i) {
-                          const std::uint32_t* v = indices + 3 * (f0 + i);
-                          if (!inside && !touches(v, first, end)) continue;
-                          if (!(batch.length[i] > 0)) {
-                            if (v[0] >= first && v[0] < end) ++degenerate;
-                            continue;
-                          }
-                          const float weight[3] = {batch.w0[i], batch.w1[i], batch.w2[i]};
-                          add_triangle<Magnitudes>(v, batch.direction(i), batch.length[i], weight, inside, first, end,
-                                                   target);
-                        }
-                      });
+  for (std::size_t f0 = face_begin; f0 < face_end; f0 += TriangleBatch::capacity) {
+    const std::size_t count = std::min(TriangleBatch::capacity, face_end - f0);
+    if (!inside && !group_touches(indices, f0, f0 + count, first, end)) continue;
+    batch.load(positions, indices + 3 * f0, count);
+    batch.compute<W>(count, scale);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::uint32_t* v = indices + 3 * (f0 + i);
+      if (!inside && !touches(v, first, end)) continue;
+      if (!(batch.length[i] > 0)) {
+        if (v[0] >= first && v[0] < end) ++degenerate;
+        continue;
+      }
+      const float weight[3] = {batch.w0[i], batch.w1[i], batch.w2[i]};
+      add_triangle<Magnitudes>(v, batch.direction(i), batch.length[i], weight, inside, first, end, target);
+    }
+  }
   shared_target.largest = target.largest;
 }
 

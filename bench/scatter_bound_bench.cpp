@@ -20,7 +20,7 @@
 //   scatter/cross/small     the area-weighted sum on the 20,480-triangle sphere, whose data stay
 //                           in L1 and L2: per face against scatter/cross, the part memory plays
 //   scatter/cross/masked16  one 16-byte masked load and store per vertex instead of three scalar
-//                           ones (AVX-512 builds only)
+//                           ones (AVX-512F and VL builds only)
 //   scatter/cross/twice     two threads at once, each the whole scatter/cross into sums of its
 //                           own, reading the same faces at the same time (offset:0) or the
 //                           second starting half a mesh later (offset:1): how much running both
@@ -33,7 +33,7 @@
 #include <tbb/parallel_invoke.h>
 
 #include <cmath>
-#ifdef __AVX512F__
+#if defined(__AVX512F__) && defined(__AVX512VL__)
 #include <immintrin.h>
 #endif
 #include <cstring>
@@ -135,7 +135,7 @@ void scatter_cross_streams(benchmark::State& state) {
   set_rate(state);
 }
 
-#ifdef __AVX512F__
+#if defined(__AVX512F__) && defined(__AVX512VL__)
 // scatter/cross with each 12-byte position and sum moved by one masked 16-byte access.
 void scatter_cross_masked16(benchmark::State& state) {
   const nk::Mesh& mesh = sphere();
@@ -234,7 +234,7 @@ BENCHMARK(scatter_cross_sphere<true>)->Name("scatter/cross+length")->Unit(benchm
 BENCHMARK(scatter_cross_streams<2>)->Name("scatter/cross/streams:2")->Unit(benchmark::kMillisecond);
 BENCHMARK(scatter_cross_streams<4>)->Name("scatter/cross/streams:4")->Unit(benchmark::kMillisecond);
 BENCHMARK(scatter_cross_small)->Name("scatter/cross/small")->Unit(benchmark::kMicrosecond);
-#ifdef __AVX512F__
+#if defined(__AVX512F__) && defined(__AVX512VL__)
 BENCHMARK(scatter_cross_masked16)->Name("scatter/cross/masked16")->Unit(benchmark::kMillisecond);
 #endif
 BENCHMARK(scatter_cross_twice)

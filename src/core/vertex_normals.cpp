@@ -74,8 +74,22 @@ inline bool group_touches(const std::uint32_t* indices, std::size_t g, std::size
   return any != 0;
 }
 
-// Faces per group of group_touches in the one-face-at-a-time loops (the batched ones use a batch).
-constexpr std::size_t touch_group = 16;
+// Calls visit(v), v the face's three indices, for each face of [face_begin, face_end) with a
+// corner in [first, end) (every face when `inside`), in face order: 16 faces at a time through
+// group_touches, then face by face.
+template <typename Visit>
+inline void for_touching_faces(const std::uint32_t* indices, std::size_t face_begin, std::size_t face_end, bool inside,
+                               std::uint32_t first, std::uint32_t end, const Visit& visit) {
+  constexpr std::size_t group = 16;
+  for (std::size_t g = face_begin; g < face_end; g += group) {
+    const std::size_t g_end = std::min(face_end, g + group);
+    if (!inside && !group_touches(indices, g, g_end, first, end)) continue;
+    for (std::size_t f = g; f < g_end; ++f) {
+      const std::uint32_t* v = indices + 3 * f;
+      if (inside || touches(v, first, end)) visit(v);
+    }
+  }
+}
 
 // Faces [face_begin, face_end) of one block, one face at a time (Area, Uniform).
 template <Weighting W, bool Magnitudes>
@@ -89,41 +103,29 @@ void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices
     // rounded, so that is the same float) instead of one per face: 10% of the Topology path's
     // time on one thread (measured on the 5.2 M sphere, docs/benchmarks.md).
     float largest_squared = target.largest * target.largest;
-    for (std::size_t g = face_begin; g < face_end; g += touch_group) {
-      const std::size_t g_end = std::min(face_end, g + touch_group);
-      if (!inside && !group_touches(indices, g, g_end, first, end)) continue;
-      for (std::size_t f = g; f < g_end; ++f) {
-        const std::uint32_t* v = indices + 3 * f;
-        if (!inside && !touches(v, first, end)) continue;
-        const Vec3 p0 = positions[v[0]];
-        const Vec3 normal = cross((positions[v[1]] - p0) * scale, (positions[v[2]] - p0) * scale);
-        const float squared = dot(normal, normal);
-        if (!(squared > 0)) {  // triangle_terms' test: sqrt(x) > 0 exactly when x > 0
-          if (v[0] >= first && v[0] < end) ++degenerate;
-          continue;
-        }
-        largest_squared = std::max(largest_squared, squared);
-        for (int k = 0; k < 3; ++k)
-          if (inside || (v[k] >= first && v[k] < end)) target.sums[v[k]] += normal;
+    for_touching_faces(indices, face_begin, face_end, inside, first, end, [&](const std::uint32_t* v) {
+      const Vec3 p0 = positions[v[0]];
+      const Vec3 normal = cross((positions[v[1]] - p0) * scale, (positions[v[2]] - p0) * scale);
+      const float squared = dot(normal, normal);
+      if (!(squared > 0)) {  // triangle_terms' test: sqrt(x) > 0 exactly when x > 0
+        if (v[0] >= first && v[0] < end) ++degenerate;
+        return;
       }
-    }
+      largest_squared = std::max(largest_squared, squared);
+      for (int k = 0; k < 3; ++k)
+        if (inside || (v[k] >= first && v[k] < end)) target.sums[v[k]] += normal;
+    });
     shared_target.largest = std::max(shared_target.largest, std::sqrt(largest_squared));
     return;
   }
-  for (std::size_t g = face_begin; g < face_end; g += touch_group) {
-    const std::size_t g_end = std::min(face_end, g + touch_group);
-    if (!inside && !group_touches(indices, g, g_end, first, end)) continue;
-    for (std::size_t f = g; f < g_end; ++f) {
-      const std::uint32_t* v = indices + 3 * f;
-      if (!inside && !touches(v, first, end)) continue;
-      FaceTerms<3> terms;
-      if (!triangle_terms<W>(positions[v[0]], positions[v[1]], positions[v[2]], scale, terms)) {
-        if (v[0] >= first && v[0] < end) ++degenerate;  // counted once, by the owner of corner 0
-        continue;
-      }
-      add_triangle<Magnitudes>(v, terms.direction, terms.direction_length, terms.weight, inside, first, end, target);
+  for_touching_faces(indices, face_begin, face_end, inside, first, end, [&](const std::uint32_t* v) {
+    FaceTerms<3> terms;
+    if (!triangle_terms<W>(positions[v[0]], positions[v[1]], positions[v[2]], scale, terms)) {
+      if (v[0] >= first && v[0] < end) ++degenerate;  // counted once, by the owner of corner 0
+      return;
     }
-  }
+    add_triangle<Magnitudes>(v, terms.direction, terms.direction_length, terms.weight, inside, first, end, target);
+  });
   shared_target.largest = target.largest;
 }
 

@@ -61,7 +61,8 @@ std::size_t meshopt_remap(const Case& c, std::vector<unsigned int>& remap) {
   const meshopt_Stream streams[] = {{c.corner_vertex.data(), sizeof(std::uint32_t), sizeof(std::uint32_t)},
                                     {c.corner_normals.data(), sizeof(nk::Vec3), sizeof(nk::Vec3)}};
   remap.resize(c.corner_vertex.size());
-  return meshopt_generateVertexRemapMulti(remap.data(), nullptr, c.corner_vertex.size(), c.corner_vertex.size(), streams, 2);
+  return meshopt_generateVertexRemapMulti(remap.data(), nullptr, c.corner_vertex.size(), c.corner_vertex.size(),
+                                          streams, 2);
 }
 
 // Same partition: corners share a normalkit vertex exactly when they share a meshoptimizer one.
@@ -86,7 +87,8 @@ void BM_normalkit(benchmark::State& state) {
     benchmark::DoNotOptimize(split.indices.data());
   }
   state.SetLabel(std::string(case_name(int(state.range(0)))) + ", " + std::to_string(vertices) + " vertices out");
-  state.counters["corners/s"] = benchmark::Counter(double(c.mesh.indices.size()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["corners/s"] =
+      benchmark::Counter(double(c.mesh.indices.size()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_meshopt(benchmark::State& state) {
@@ -98,14 +100,16 @@ void BM_meshopt(benchmark::State& state) {
     benchmark::DoNotOptimize(remap.data());
   }
   state.SetLabel(std::string(case_name(int(state.range(0)))) + ", " + std::to_string(vertices) + " vertices out");
-  state.counters["corners/s"] = benchmark::Counter(double(c.mesh.indices.size()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["corners/s"] =
+      benchmark::Counter(double(c.mesh.indices.size()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_orient_faces(benchmark::State& state) {
   const Case& c = the_case(0);
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::size_t(state.range(0)));
   for (auto _ : state) benchmark::DoNotOptimize(nk::orient_faces(c.mesh.view()).flip.data());
-  state.counters["faces/s"] = benchmark::Counter(double(c.mesh.face_count()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["faces/s"] =
+      benchmark::Counter(double(c.mesh.face_count()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_vertex_normals(benchmark::State& state) {
@@ -113,7 +117,8 @@ void BM_vertex_normals(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::size_t(state.range(0)));
   std::vector<nk::Vec3> normals(c.mesh.vertex_count());
   for (auto _ : state) benchmark::DoNotOptimize(nk::vertex_normals(c.mesh.view(), normals).total());
-  state.counters["faces/s"] = benchmark::Counter(double(c.mesh.face_count()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["faces/s"] =
+      benchmark::Counter(double(c.mesh.face_count()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // Case x threads for normalkit (meshoptimizer is single-threaded).
@@ -139,7 +144,8 @@ int main(int argc, char** argv) {
     const std::size_t meshopt_vertices = meshopt_remap(c, remap);
     const bool same = same_partition(split.indices, remap, split.new_to_old.size(), meshopt_vertices);
     std::printf("oracle %-16s corners %zu  normalkit %zu vertices  meshoptimizer %zu vertices  %s\n", case_name(which),
-                c.mesh.indices.size(), split.new_to_old.size(), meshopt_vertices, same ? "same partition" : "DIFFERENT");
+                c.mesh.indices.size(), split.new_to_old.size(), meshopt_vertices,
+                same ? "same partition" : "DIFFERENT");
     if (!same) return 1;
   }
   benchmark::Initialize(&argc, argv);

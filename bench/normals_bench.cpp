@@ -100,8 +100,7 @@ void vertex_normals(benchmark::State& state, const MeshCase& c, nk::Weighting we
   set_counters(state, mesh, out.size());
 }
 
-void vertex_normals_reused_topology(benchmark::State& state, const MeshCase& c, nk::Weighting weighting,
-                                    int threads) {
+void vertex_normals_reused_topology(benchmark::State& state, const MeshCase& c, nk::Weighting weighting, int threads) {
   const nk::Mesh& mesh = prepared(c).mesh;
   const nk::Topology& topology = topology_of(c);
   std::vector<nk::Vec3> out(mesh.vertex_count());
@@ -146,20 +145,23 @@ void topology_build(benchmark::State& state, const MeshCase& c, int threads) {
   // The build reads the indices and writes the corner lists (4 bytes per corner) and offsets.
   const double faces = double(mesh.face_count());
   state.counters["triangles/s"] = benchmark::Counter(faces, benchmark::Counter::kIsIterationInvariantRate);
-  state.SetBytesProcessed(std::int64_t((12.0 * faces + 12.0 * faces + 4.0 * double(mesh.vertex_count())) *
-                                       double(state.iterations())));
+  state.SetBytesProcessed(
+      std::int64_t((12.0 * faces + 12.0 * faces + 4.0 * double(mesh.vertex_count())) * double(state.iterations())));
 }
 
 constexpr nk::Weighting all_weightings[] = {
-    nk::Weighting::Area, nk::Weighting::Angle, nk::Weighting::Uniform, nk::Weighting::Max,
-    nk::Weighting::InverseEdgeLength, nk::Weighting::InverseSqrtEdgeLength, nk::Weighting::AreaAngle,
+    nk::Weighting::Area,
+    nk::Weighting::Angle,
+    nk::Weighting::Uniform,
+    nk::Weighting::Max,
+    nk::Weighting::InverseEdgeLength,
+    nk::Weighting::InverseSqrtEdgeLength,
+    nk::Weighting::AreaAngle,
 };
 
 template <class F>
 void add(const std::string& name, F&& body) {
-  benchmark::RegisterBenchmark(name.c_str(), std::forward<F>(body))
-      ->UseRealTime()
-      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark(name.c_str(), std::forward<F>(body))->UseRealTime()->Unit(benchmark::kMillisecond);
 }
 
 }  // namespace

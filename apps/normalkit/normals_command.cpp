@@ -84,10 +84,14 @@ WeightedNormalOptions parse_weighted_normal(const std::string& spec) {
     if (key == "keep-sharp" && !has_value) {
       options.keep_sharp = true;
     } else if (key == "mode" && has_value) {
-      if (value == "face-area") options.mode = WeightedNormalMode::FaceArea;
-      else if (value == "corner-angle") options.mode = WeightedNormalMode::CornerAngle;
-      else if (value == "face-area-angle") options.mode = WeightedNormalMode::FaceAreaAndAngle;
-      else throw std::invalid_argument("mode must be face-area, corner-angle or face-area-angle, not '" + value + "'");
+      if (value == "face-area")
+        options.mode = WeightedNormalMode::FaceArea;
+      else if (value == "corner-angle")
+        options.mode = WeightedNormalMode::CornerAngle;
+      else if (value == "face-area-angle")
+        options.mode = WeightedNormalMode::FaceAreaAndAngle;
+      else
+        throw std::invalid_argument("mode must be face-area, corner-angle or face-area-angle, not '" + value + "'");
     } else if (key == "weight" && has_value) {
       int weight = 0;
       const auto [rest, error] = std::from_chars(value.data(), value.data() + value.size(), weight);
@@ -101,8 +105,9 @@ WeightedNormalOptions parse_weighted_normal(const std::string& spec) {
         throw std::invalid_argument("threshold must be a number >= 0, not '" + value + "'");
       options.threshold = threshold;
     } else {
-      throw std::invalid_argument("unknown item '" + item +
-                                  "' (expected mode=face-area|corner-angle|face-area-angle, weight=N, threshold=X, keep-sharp)");
+      throw std::invalid_argument(
+          "unknown item '" + item +
+          "' (expected mode=face-area|corner-angle|face-area-angle, weight=N, threshold=X, keep-sharp)");
     }
   }
   return options;
@@ -155,9 +160,10 @@ std::vector<ListedEdge> read_sharp_edges(const std::string& path) {
     const auto a = words.size() == 2 ? parse_index(words[0]) : std::nullopt;
     const auto b = words.size() == 2 ? parse_index(words[1]) : std::nullopt;
     if (!a || !b)
-      throw Error(fmt::format("{}:{}: expected two vertex indices (0-based) separated by space, found '{}'", path, number,
-                              std::string(content)));
-    if (*a == *b) throw Error(fmt::format("{}:{}: an edge needs two different vertices, found {} {}", path, number, *a, *b));
+      throw Error(fmt::format("{}:{}: expected two vertex indices (0-based) separated by space, found '{}'", path,
+                              number, std::string(content)));
+    if (*a == *b)
+      throw Error(fmt::format("{}:{}: an edge needs two different vertices, found {} {}", path, number, *a, *b));
     edges.push_back({{*a, *b}, number});
   }
   return edges;
@@ -165,13 +171,15 @@ std::vector<ListedEdge> read_sharp_edges(const std::string& path) {
 
 // Checks the listed indices against the mesh as read; with a weld, maps them to welded vertices
 // (pairs that collapse into one vertex are dropped).
-std::vector<std::array<std::uint32_t, 2>> resolve_sharp_edges(const std::vector<ListedEdge>& listed, const std::string& path,
-                                                              std::size_t vertex_count, const Weld* weld) {
+std::vector<std::array<std::uint32_t, 2>> resolve_sharp_edges(const std::vector<ListedEdge>& listed,
+                                                              const std::string& path, std::size_t vertex_count,
+                                                              const Weld* weld) {
   std::vector<std::array<std::uint32_t, 2>> edges;
   for (const ListedEdge& e : listed) {
     for (const std::uint32_t v : e.edge)
       if (v >= vertex_count)
-        throw Error(fmt::format("{}:{}: vertex {} is out of range: the mesh has {} vertices", path, e.line, v, vertex_count));
+        throw Error(
+            fmt::format("{}:{}: vertex {} is out of range: the mesh has {} vertices", path, e.line, v, vertex_count));
     std::array<std::uint32_t, 2> edge = e.edge;
     if (weld) edge = {weld->remap[edge[0]], weld->remap[edge[1]]};
     if (edge[0] != edge[1]) edges.push_back(edge);
@@ -185,7 +193,7 @@ struct Summary {
   std::size_t input_vertices = 0;
   std::size_t welded_by_tolerance = 0;
   std::optional<OrientReport> orientation;
-  Diagnostics vertex;                    // vertex-normal mode
+  Diagnostics vertex;                       // vertex-normal mode
   std::optional<CornerDiagnostics> corner;  // sharp mode
   std::size_t listed_edges = 0;
 };
@@ -221,7 +229,8 @@ SharpFeatures sharp_features(const NormalsArguments& arguments, const Mesh& mesh
   sharp.crease_angle_degrees = arguments.crease_degrees;
   if (arguments.smoothing_groups) {
     if (mesh.face_smoothing_groups.empty())
-      std::fprintf(stderr, "note: %s has no smoothing groups; --smoothing-groups changes nothing\n", arguments.input.c_str());
+      std::fprintf(stderr, "note: %s has no smoothing groups; --smoothing-groups changes nothing\n",
+                   arguments.input.c_str());
     sharp.smoothing_groups = mesh.face_smoothing_groups;
   }
   sharp.sharp_edges = edges;
@@ -244,7 +253,8 @@ CornerDiagnostics compute_corner_normals(const NormalsArguments& arguments, cons
       weighted.strict = options.strict;
       return weighted_normals(mesh.view(), normals, weighted);
     }
-    const CornerOptions corner{.weighting = options.weighting, .sharp = sharp, .weld = options.weld, .strict = options.strict};
+    const CornerOptions corner{
+        .weighting = options.weighting, .sharp = sharp, .weld = options.weld, .strict = options.strict};
     return corner_normals(mesh.view(), normals, corner);
   });
   timings.run("split", "splitting vertices", [&] { mesh = split_vertices(std::move(mesh), normals).mesh; });
@@ -293,7 +303,8 @@ void print_stats(const Mesh& mesh, const NormalsArguments& arguments, const Norm
     std::fprintf(stderr, "added by split      %zu\n", mesh.vertex_count() - s.input_vertices);
     std::fprintf(stderr, "smooth fans         %zu\n", d.fans);
     std::fprintf(stderr, "sharp edges         %zu (crease %zu, smoothing groups %zu, listed %zu, non-manifold %zu)\n",
-                 d.edges.sharp, d.edges.by_crease_angle, d.edges.by_smoothing_group, d.edges.by_list, d.edges.non_manifold);
+                 d.edges.sharp, d.edges.by_crease_angle, d.edges.by_smoothing_group, d.edges.by_list,
+                 d.edges.non_manifold);
     if (!arguments.sharp_edges_file.empty())
       std::fprintf(stderr, "listed edges        %zu (%zu not in the mesh)\n", s.listed_edges, d.edges.unmatched_listed);
     std::fprintf(stderr, "degenerate faces    %zu\n", d.degenerate_faces);
@@ -336,7 +347,8 @@ void run_normals(const NormalsArguments& arguments) {
   summary.listed_edges = listed.size();
   std::optional<Weld> weld;
   if (arguments.weld_tolerance) {
-    weld = timings.run("weld", "welding", [&] { return weld_vertices(mesh.positions, {.tolerance = *arguments.weld_tolerance}); });
+    weld = timings.run("weld", "welding",
+                       [&] { return weld_vertices(mesh.positions, {.tolerance = *arguments.weld_tolerance}); });
     apply_weld(*weld, mesh);
     summary.welded_by_tolerance = weld->merged();
   }
@@ -348,10 +360,12 @@ void run_normals(const NormalsArguments& arguments) {
   summary.input_vertices = mesh.vertex_count();
 
   if (arguments.sharp_mode()) {
-    summary.corner = compute_corner_normals(arguments, options, sharp_features(arguments, mesh, sharp_edges), mesh, timings);
+    summary.corner =
+        compute_corner_normals(arguments, options, sharp_features(arguments, mesh, sharp_edges), mesh, timings);
   } else {
     std::vector<Vec3> normals(mesh.vertex_count());
-    summary.vertex = timings.run("normals", "computing normals", [&] { return vertex_normals(mesh.view(), normals, options); });
+    summary.vertex =
+        timings.run("normals", "computing normals", [&] { return vertex_normals(mesh.view(), normals, options); });
     mesh.normals = std::move(normals);
     mesh.normal_indices.clear();
     if (!mesh.texcoord_indices.empty() && format_from_path(arguments.output) != FileFormat::Obj) {
@@ -364,8 +378,8 @@ void run_normals(const NormalsArguments& arguments) {
   }
   release_scratch_memory();  // the computing is done: the pool's scratch would only add to the peak
   timings.run("write", "writing " + arguments.output, [&] { write_mesh(arguments.output, mesh); });
-  std::printf("%s: %zu vertices, %zu faces, %s -> %s\n", arguments.input.c_str(), mesh.vertex_count(), mesh.face_count(),
-              describe_normals(arguments, options).c_str(), arguments.output.c_str());
+  std::printf("%s: %zu vertices, %zu faces, %s -> %s\n", arguments.input.c_str(), mesh.vertex_count(),
+              mesh.face_count(), describe_normals(arguments, options).c_str(), arguments.output.c_str());
   print_notes(summary);
   if (arguments.stats) print_stats(mesh, arguments, options, summary, timings);
 }
@@ -377,27 +391,35 @@ Command add_normals_command(CLI::App& app) {
   CLI::App* command = app.add_subcommand(
       "normals", "Compute normals (per vertex, or per corner with split vertices) and write a mesh with them");
   command->add_option("input", arguments->input, "Input mesh (.obj .ply .stl .off .glb .gltf)")->required();
-  command->add_option("-o,--output", arguments->output, "Output mesh (.obj .ply .stl .off .glb .gltf); the format follows the extension")->required();
-  CLI::Option* weighting = command->add_option("--weighting", arguments->weighting, "Corner weighting (default angle)")
-      ->check(CLI::IsMember({"uniform", "angle", "area", "max", "inv-edge", "inv-sqrt-edge", "area-angle"}));
+  command
+      ->add_option("-o,--output", arguments->output,
+                   "Output mesh (.obj .ply .stl .off .glb .gltf); the format follows the extension")
+      ->required();
+  CLI::Option* weighting =
+      command->add_option("--weighting", arguments->weighting, "Corner weighting (default angle)")
+          ->check(CLI::IsMember({"uniform", "angle", "area", "max", "inv-edge", "inv-sqrt-edge", "area-angle"}));
   CLI::Option* weld = command->add_flag("--weld", arguments->weld, "Vertices at identical positions share one normal");
-  command->add_option("--threads", arguments->threads, "Worker threads (default: all cores)")->check(CLI::PositiveNumber);
+  command->add_option("--threads", arguments->threads, "Worker threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
   command->add_flag("--strict", arguments->strict, "Fail on degenerate faces, isolated or cancelled vertices");
   command->add_flag("--stats", arguments->stats, "Print counts, diagnostics and phase times to stderr");
 
   // Sharp features: any of these writes corner normals with split vertices.
-  command->add_option("--crease", arguments->crease_degrees,
-                      "Edges whose faces' normals differ by more than DEG degrees are sharp")
+  command
+      ->add_option("--crease", arguments->crease_degrees,
+                   "Edges whose faces' normals differ by more than DEG degrees are sharp")
       ->type_name("DEG")
       ->check(CLI::Range(0.0f, 180.0f));
   command->add_flag("--smoothing-groups", arguments->smoothing_groups,
                     "Faces share normals only within one OBJ smoothing group ('s off' faces are flat)");
-  command->add_option("--sharp-edges", arguments->sharp_edges_file,
-                      "Text file of sharp edges: two 0-based vertex indices per line, '#' starts a comment")
+  command
+      ->add_option("--sharp-edges", arguments->sharp_edges_file,
+                   "Text file of sharp edges: two 0-based vertex indices per line, '#' starts a comment")
       ->type_name("FILE");
-  command->add_option("--weighted-normal", arguments->weighted_normal,
-                      "Blender's Weighted Normal: mode=face-area|corner-angle|face-area-angle,weight=N (1..100),"
-                      "threshold=X,keep-sharp (any subset, comma separated)")
+  command
+      ->add_option("--weighted-normal", arguments->weighted_normal,
+                   "Blender's Weighted Normal: mode=face-area|corner-angle|face-area-angle,weight=N (1..100),"
+                   "threshold=X,keep-sharp (any subset, comma separated)")
       ->type_name("SPEC")
       ->check([](const std::string& spec) {
         try {
@@ -409,8 +431,9 @@ Command add_normals_command(CLI::App& app) {
       })
       ->excludes(weighting);
   // Repairs, before the normals.
-  command->add_option("--weld-tolerance", arguments->weld_tolerance,
-                      "With --weld: first merge vertices closer than REL times the bounding-box diagonal")
+  command
+      ->add_option("--weld-tolerance", arguments->weld_tolerance,
+                   "With --weld: first merge vertices closer than REL times the bounding-box diagonal")
       ->type_name("REL")
       ->check(CLI::NonNegativeNumber)
       ->needs(weld);

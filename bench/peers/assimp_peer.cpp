@@ -17,11 +17,11 @@
 // aiScene in memory, exported once to assimp's own binary format (assbin) and re-imported
 // before each run, untimed; the timed part is ApplyPostProcessing alone. Building the aiScene
 // is reported as build time.
-#include <assimp/Exporter.hpp>
-#include <assimp/Importer.hpp>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
 
 #include <cstdio>
 #include <memory>
@@ -37,9 +37,9 @@ std::unique_ptr<aiScene> make_scene(const bench::RawMesh& raw, bool soup) {
   scene->mRootNode->mNumMeshes = 1;
   scene->mRootNode->mMeshes = new unsigned[1]{0};
   scene->mNumMaterials = 1;
-  scene->mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene->mMaterials = new aiMaterial* [1] { new aiMaterial() };
   scene->mNumMeshes = 1;
-  scene->mMeshes = new aiMesh*[1]{new aiMesh()};
+  scene->mMeshes = new aiMesh* [1] { new aiMesh() };
   aiMesh& mesh = *scene->mMeshes[0];
   mesh.mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
   const std::size_t nt = raw.triangle_count();
@@ -121,8 +121,10 @@ int main(int argc, char** argv) try {
       if (raw.triangle_count() <= soup_max_triangles) {
         run(raw, arguments, true, angle);
       } else {
-        const std::string method = std::string("GenSmoothNormals, de-indexed soup") + (angle > 0 ? ", max angle 30°" : "");
-        bench::print_capped(raw, "assimp 5.2", method, angle > 0 ? "uniform, crease 30°" : "uniform (at equal positions)",
+        const std::string method =
+            std::string("GenSmoothNormals, de-indexed soup") + (angle > 0 ? ", max angle 30°" : "");
+        bench::print_capped(raw, "assimp 5.2", method,
+                            angle > 0 ? "uniform, crease 30°" : "uniform (at equal positions)",
                             "cost grows ~quadratically on soups (> 60 s at 5.2 M triangles); run up to " +
                                 std::to_string(soup_max_triangles / 1000) + " k triangles");
       }

@@ -48,12 +48,12 @@ int main(int argc, char** argv) try {
     const double build_ms = bench::elapsed_ms(build_start);
     if (rejected) std::fprintf(stderr, "cgal: %s: %zu faces rejected as non-manifold\n", raw.name.c_str(), rejected);
 
-    const bench::Timing timing = bench::measure(arguments.runs, [&] {
-      CGAL::Polygon_mesh_processing::compute_vertex_normals(mesh, normals);
-    });
+    const bench::Timing timing =
+        bench::measure(arguments.runs, [&] { CGAL::Polygon_mesh_processing::compute_vertex_normals(mesh, normals); });
     bench::print_result(raw, "CGAL 5.5", "PMP::compute_vertex_normals", "most visible (Aubry)", 1, build_ms, timing);
     double sum = 0;
-    for (Vertex v : mesh.vertices()) sum += std::fabs(normals[v].x()) + std::fabs(normals[v].y()) + std::fabs(normals[v].z());
+    for (Vertex v : mesh.vertices())
+      sum += std::fabs(normals[v].x()) + std::fabs(normals[v].y()) + std::fabs(normals[v].z());
     std::fprintf(stderr, "cgal: %s checksum %.6g\n", raw.name.c_str(), sum);
   }
   return 0;

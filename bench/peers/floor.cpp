@@ -57,7 +57,8 @@ int main(int argc, char** argv) try {
       std::snprintf(note, sizeof note, "%.0f MB moved, %.1f GB/s", bytes / 1e6, bytes / (timing.median_ms * 1e6));
       bench::print_result(mesh, "floor", "streaming read + write", "-", threads, NAN, timing, note);
     }
-    std::fprintf(stderr, "floor: %s checksum %.6g\n", mesh.name.c_str(), bench::checksum(normals.data(), normals.size()));
+    std::fprintf(stderr, "floor: %s checksum %.6g\n", mesh.name.c_str(),
+                 bench::checksum(normals.data(), normals.size()));
   }
   return 0;
 } catch (const std::exception& e) {

@@ -28,9 +28,9 @@
 namespace bench {
 
 struct RawMesh {
-  std::string name;                     // file stem: "ico9", "ico9-shuffled", ...
-  std::vector<float> positions;         // 3 per vertex
-  std::vector<std::uint32_t> indices;   // 3 per triangle
+  std::string name;                    // file stem: "ico9", "ico9-shuffled", ...
+  std::vector<float> positions;        // 3 per vertex
+  std::vector<std::uint32_t> indices;  // 3 per triangle
   std::size_t vertex_count() const { return positions.size() / 3; }
   std::size_t triangle_count() const { return indices.size() / 3; }
 };
@@ -95,7 +95,8 @@ inline Timing measure(int runs, const std::function<void()>& prepare, const std:
 }
 
 inline Timing measure(int runs, const std::function<void()>& work) {
-  return measure(runs, [] {}, work);
+  return measure(
+      runs, [] {}, work);
 }
 
 // One result line, tab separated, read by bench/peers/report.cpp:

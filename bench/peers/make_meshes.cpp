@@ -95,7 +95,8 @@ bench::RawMesh read_off(const std::string& path) {
     std::vector<std::uint32_t> corners(n);
     for (auto& c : corners) fields >> c;
     if (!fields || n < 3) throw std::runtime_error(path + ": bad face " + std::to_string(f));
-    for (std::size_t k = 1; k + 1 < n; ++k) mesh.indices.insert(mesh.indices.end(), {corners[0], corners[k], corners[k + 1]});
+    for (std::size_t k = 1; k + 1 < n; ++k)
+      mesh.indices.insert(mesh.indices.end(), {corners[0], corners[k], corners[k + 1]});
   }
   return mesh;
 }

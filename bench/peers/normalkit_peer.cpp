@@ -30,13 +30,16 @@
 namespace {
 
 constexpr nk::Weighting all_weightings[] = {
-    nk::Weighting::Area, nk::Weighting::Angle, nk::Weighting::Uniform, nk::Weighting::Max,
-    nk::Weighting::InverseEdgeLength, nk::Weighting::InverseSqrtEdgeLength, nk::Weighting::AreaAngle,
+    nk::Weighting::Area,
+    nk::Weighting::Angle,
+    nk::Weighting::Uniform,
+    nk::Weighting::Max,
+    nk::Weighting::InverseEdgeLength,
+    nk::Weighting::InverseSqrtEdgeLength,
+    nk::Weighting::AreaAngle,
 };
 
-double checksum(const std::vector<nk::Vec3>& normals) {
-  return bench::checksum(&normals[0].x, 3 * normals.size());
-}
+double checksum(const std::vector<nk::Vec3>& normals) { return bench::checksum(&normals[0].x, 3 * normals.size()); }
 
 }  // namespace
 
@@ -84,8 +87,8 @@ int main(int argc, char** argv) try {
       for (nk::Weighting weighting : all_weightings) {
         if (!full && weighting != nk::Weighting::Area && weighting != nk::Weighting::Angle) continue;
         const nk::NormalOptions options{.weighting = weighting};
-        const bench::Timing timing = bench::measure(
-            arguments.runs, [&] { nk::vertex_normals(topology, positions, vertex_out, options); });
+        const bench::Timing timing =
+            bench::measure(arguments.runs, [&] { nk::vertex_normals(topology, positions, vertex_out, options); });
         bench::print_result(raw, library, "vertex_normals, reused Topology", nk::to_string(weighting), threads,
                             build_ms, timing);
       }
@@ -105,10 +108,9 @@ int main(int argc, char** argv) try {
         options.sharp.crease_angle_degrees = 30.0f;
         bench::print_result(raw, library, "corner_normals, crease 30°", "area", threads, NAN,
                             bench::measure(arguments.runs, [&] { nk::corner_normals(mesh, corner_out, options); }));
-        bench::print_result(raw, library, "corner_normals, crease 30°, reused Topology", "area", threads, build_ms,
-                            bench::measure(arguments.runs, [&] {
-                              nk::corner_normals(topology, positions, corner_out, options);
-                            }));
+        bench::print_result(
+            raw, library, "corner_normals, crease 30°, reused Topology", "area", threads, build_ms,
+            bench::measure(arguments.runs, [&] { nk::corner_normals(topology, positions, corner_out, options); }));
       }
 #endif
     }

@@ -41,7 +41,8 @@ int main(int argc, char** argv) try {
       }
       mesh.triangles_.resize(nt);
       for (std::size_t f = 0; f < nt; ++f) {
-        mesh.triangles_[f] = Eigen::Vector3i(int(raw.indices[3 * f]), int(raw.indices[3 * f + 1]), int(raw.indices[3 * f + 2]));
+        mesh.triangles_[f] =
+            Eigen::Vector3i(int(raw.indices[3 * f]), int(raw.indices[3 * f + 1]), int(raw.indices[3 * f + 2]));
       }
       const double build_ms = bench::elapsed_ms(build_start);
       const bench::Timing timing = bench::measure(

@@ -48,7 +48,8 @@ int main(int argc, char** argv) try {
       mesh.update_face_normals();
       mesh.update_vertex_normals();
     });
-    bench::print_result(raw, "OpenMesh 9", "update_face_normals + update_vertex_normals", "uniform", 1, build_ms, timing);
+    bench::print_result(raw, "OpenMesh 9", "update_face_normals + update_vertex_normals", "uniform", 1, build_ms,
+                        timing);
     std::fprintf(stderr, "openmesh: %s checksum %.6g\n", raw.name.c_str(),
                  bench::checksum(mesh.vertex_normals()->data(), 3 * mesh.n_vertices()));
   }

@@ -181,10 +181,11 @@ int main(int argc, char** argv) {
   // A run on a busy machine is still a fair comparison (every ratio is within one run), but its
   // absolute times are not the machine's, and 2-thread rows gain little: say so where it shows.
   if (cpus > 0 && load > cpus) {
-    std::printf("\n**This run was made on a busy machine** (load average %.1f on %.0f logical CPUs at the start): "
-                "absolute times are several times what the machine gives when quiet, and 2-thread rows show little "
-                "or no gain over 1 thread. Compare rows by their ratios, not by their milliseconds.\n",
-                load, cpus);
+    std::printf(
+        "\n**This run was made on a busy machine** (load average %.1f on %.0f logical CPUs at the start): "
+        "absolute times are several times what the machine gives when quiet, and 2-thread rows show little "
+        "or no gain over 1 thread. Compare rows by their ratios, not by their milliseconds.\n",
+        load, cpus);
   }
 
   // The performance issue's targets, each as a ratio within this run (2 threads for normalkit,
@@ -201,12 +202,14 @@ int main(int argc, char** argv) {
   {
     const std::string main_mesh = "sphere-5.2M";
     const Row* area = find_row(main_mesh, "normalkit", "vertex_normals", "area", 2);
-    std::printf("\n## Targets\n\nFrom this run's medians; normalkit on 2 threads, peers as shipped. A ratio above 1 "
-                "means normalkit is faster (or, for the floor and the weightings, how many times the reference "
-                "normalkit needs).\n\n| target | measured | status |\n| --- | --- | --- |\n");
+    std::printf(
+        "\n## Targets\n\nFrom this run's medians; normalkit on 2 threads, peers as shipped. A ratio above 1 "
+        "means normalkit is faster (or, for the floor and the weightings, how many times the reference "
+        "normalkit needs).\n\n| target | measured | status |\n| --- | --- | --- |\n");
     auto target_line = [&](const std::string& what, double value, double goal, bool at_least, const std::string& how) {
-      const std::string status = !std::isfinite(value) ? "not measured"
-                                 : (at_least ? value >= goal : value <= goal) ? "met" : "**not met**";
+      const std::string status = !std::isfinite(value)                        ? "not measured"
+                                 : (at_least ? value >= goal : value <= goal) ? "met"
+                                                                              : "**not met**";
       std::printf("| %s | %s %s | %s |\n", what.c_str(), ratio(value).c_str(), how.c_str(), status.c_str());
     };
     if (area) {
@@ -216,12 +219,14 @@ int main(int argc, char** argv) {
             r.weighting.find("crease") == std::string::npos && (!fastest || r.median_ms < fastest->median_ms))
           fastest = &r;
       if (fastest)
-        target_line("area-weighted vertex normals ≥ 8× faster than the fastest peer", fastest->median_ms / area->median_ms, 8,
-             true, "(" + fastest->library + " " + fastest->method + " " + ms(fastest->median_ms) + " ms ÷ " +
-                       ms(area->median_ms) + " ms)");
+        target_line("area-weighted vertex normals ≥ 8× faster than the fastest peer",
+                    fastest->median_ms / area->median_ms, 8, true,
+                    "(" + fastest->library + " " + fastest->method + " " + ms(fastest->median_ms) + " ms ÷ " +
+                        ms(area->median_ms) + " ms)");
       if (const Row* floor2 = find_row(main_mesh, "floor", "streaming read + write", "-", 2))
-        target_line("area-weighted vertex normals within 4× of the memory-traffic floor", area->median_ms / floor2->median_ms,
-             4, false, "(" + ms(area->median_ms) + " ms ÷ floor " + ms(floor2->median_ms) + " ms)");
+        target_line("area-weighted vertex normals within 4× of the memory-traffic floor",
+                    area->median_ms / floor2->median_ms, 4, false,
+                    "(" + ms(area->median_ms) + " ms ÷ floor " + ms(floor2->median_ms) + " ms)");
       double worst = 0;
       std::string worst_name;
       for (const Row& r : rows)
@@ -229,31 +234,36 @@ int main(int argc, char** argv) {
             r.weighting != "area" && std::isfinite(r.median_ms) && r.median_ms / area->median_ms > worst)
           worst = r.median_ms / area->median_ms, worst_name = r.weighting;
       if (!worst_name.empty())
-        target_line("every other weighting within 2× of area weighting", worst, 2, false, "(slowest: " + worst_name + ")");
+        target_line("every other weighting within 2× of area weighting", worst, 2, false,
+                    "(slowest: " + worst_name + ")");
       if (const Row* reused = find_row(main_mesh, "normalkit", "vertex_normals, reused Topology", "area", 2))
         target_line("reused Topology ≥ 1.5× faster than from scratch", area->median_ms / reused->median_ms, 1.5, true,
-             "(" + ms(area->median_ms) + " ÷ " + ms(reused->median_ms) + " ms)");
+                    "(" + ms(area->median_ms) + " ÷ " + ms(reused->median_ms) + " ms)");
       const Row* shuffled_area = find_row(main_mesh + "-shuffled", "normalkit", "vertex_normals", "area", 2);
-      if (const Row* reused = find_row(main_mesh + "-shuffled", "normalkit", "vertex_normals, reused Topology", "area", 2);
+      if (const Row* reused =
+              find_row(main_mesh + "-shuffled", "normalkit", "vertex_normals, reused Topology", "area", 2);
           reused && shuffled_area)
         target_line("reused Topology ≥ 1.5× faster than from scratch, shuffled mesh",
                     shuffled_area->median_ms / reused->median_ms, 1.5, true,
                     "(" + ms(shuffled_area->median_ms) + " ÷ " + ms(reused->median_ms) + " ms)");
       if (const Row* corner = find_row(main_mesh, "normalkit", "corner_normals, crease 30°", "area", 2))
         target_line("corner normals at 30° within 3× of vertex normals (sharp-features issue)",
-             corner->median_ms / area->median_ms, 3, false, "(" + ms(corner->median_ms) + " ÷ " + ms(area->median_ms) + " ms)");
+                    corner->median_ms / area->median_ms, 3, false,
+                    "(" + ms(corner->median_ms) + " ÷ " + ms(area->median_ms) + " ms)");
       // The per-frame case: both over a Topology built once.
       const Row* reused_area = find_row(main_mesh, "normalkit", "vertex_normals, reused Topology", "area", 2);
-      if (const Row* corner = find_row(main_mesh, "normalkit", "corner_normals, crease 30°, reused Topology", "area", 2);
+      if (const Row* corner =
+              find_row(main_mesh, "normalkit", "corner_normals, crease 30°, reused Topology", "area", 2);
           corner && reused_area)
         target_line("corner normals at 30° within 3× of vertex normals, both over a reused Topology",
                     corner->median_ms / reused_area->median_ms, 3, false,
                     "(" + ms(corner->median_ms) + " ÷ " + ms(reused_area->median_ms) + " ms)");
       if (const Row* shuffled = shuffled_area)
-        std::printf("| cache-hostile order: state the slowdown | %s (shuffled ÷ ordered, %s ÷ %s ms); `vertex_normals` "
-                    "renumbers a copy itself, `--reorder` offered | stated |\n",
-                    ratio(shuffled->median_ms / area->median_ms).c_str(), ms(shuffled->median_ms).c_str(),
-                    ms(area->median_ms).c_str());
+        std::printf(
+            "| cache-hostile order: state the slowdown | %s (shuffled ÷ ordered, %s ÷ %s ms); `vertex_normals` "
+            "renumbers a copy itself, `--reorder` offered | stated |\n",
+            ratio(shuffled->median_ms / area->median_ms).c_str(), ms(shuffled->median_ms).c_str(),
+            ms(area->median_ms).c_str());
     }
     // Corner normals against the crease-aware peers, on every mesh both ran on.
     for (const auto& m : meshes) {
@@ -290,7 +300,8 @@ int main(int argc, char** argv) {
     std::vector<const Row*> lines;
     for (const Row& r : rows) {
       if (in_overview(r) != overview || (!overview && r.library != "normalkit")) continue;
-      if (std::none_of(lines.begin(), lines.end(), [&](const Row* x) { return row_key(*x) == row_key(r); })) lines.push_back(&r);
+      if (std::none_of(lines.begin(), lines.end(), [&](const Row* x) { return row_key(*x) == row_key(r); }))
+        lines.push_back(&r);
     }
     auto rank = [&](auto field, const Row& r) {
       return std::find_if(rows.begin(), rows.end(), [&](const Row& x) { return field(x) == field(r); }) - rows.begin();
@@ -304,9 +315,11 @@ int main(int argc, char** argv) {
     });
     for (const Row* entry : lines) {
       const Row& r = *entry;
-      std::printf("| %s | %s | %s | %s |", r.library.c_str(), r.method.c_str(), r.weighting.c_str(), threads(r).c_str());
+      std::printf("| %s | %s | %s | %s |", r.library.c_str(), r.method.c_str(), r.weighting.c_str(),
+                  threads(r).c_str());
       for (const auto& m : meshes) {
-        const auto it = std::find_if(rows.begin(), rows.end(), [&](const Row& x) { return x.mesh == m && row_key(x) == row_key(r); });
+        const auto it = std::find_if(rows.begin(), rows.end(),
+                                     [&](const Row& x) { return x.mesh == m && row_key(x) == row_key(r); });
         if (it == rows.end()) {
           std::printf(" |");
         } else if (!std::isfinite(it->median_ms)) {
@@ -318,9 +331,10 @@ int main(int argc, char** argv) {
       std::printf("\n");
     }
   };
-  std::printf("\n## Overview\n\nMedian milliseconds per call and, in brackets, the time divided by normalkit's "
-              "area-weighted `vertex_normals` on 1 thread for the same mesh (below 1: faster than that). "
-              "Details, build times and the floor ratio per mesh further down.\n\n");
+  std::printf(
+      "\n## Overview\n\nMedian milliseconds per call and, in brackets, the time divided by normalkit's "
+      "area-weighted `vertex_normals` on 1 thread for the same mesh (below 1: faster than that). "
+      "Details, build times and the floor ratio per mesh further down.\n\n");
   matrix(true);
   std::printf("\n## normalkit: the other weightings\n\nSame units as the overview.\n\n");
   matrix(false);
@@ -328,15 +342,16 @@ int main(int argc, char** argv) {
   // Per mesh, everything measured on it.
   for (const auto& m : meshes) {
     std::printf("\n## %s (%zu triangles)\n\n", m.c_str(), triangles[m]);
-    std::printf("| library | method | weighting | threads | build ms | median ms | min ms | M triangles/s | "
-                "÷ nk area 1T | ÷ floor 1T | runs | note |\n");
+    std::printf(
+        "| library | method | weighting | threads | build ms | median ms | min ms | M triangles/s | "
+        "÷ nk area 1T | ÷ floor 1T | runs | note |\n");
     std::printf("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n");
     for (const Row& r : rows) {
       if (r.mesh != m || !in_overview(r)) continue;
-      std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %d | %s |\n", r.library.c_str(), r.method.c_str(),
-                  r.weighting.c_str(), threads(r).c_str(), ms(r.build_ms).c_str(), ms(r.median_ms).c_str(),
-                  ms(r.min_ms).c_str(), mtri_per_s(r).c_str(), ratio(versus(reference, r)).c_str(),
-                  ratio(versus(floor_ms, r)).c_str(), r.runs, r.note.c_str());
+      std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %d | %s |\n", r.library.c_str(),
+                  r.method.c_str(), r.weighting.c_str(), threads(r).c_str(), ms(r.build_ms).c_str(),
+                  ms(r.median_ms).c_str(), ms(r.min_ms).c_str(), mtri_per_s(r).c_str(),
+                  ratio(versus(reference, r)).c_str(), ratio(versus(floor_ms, r)).c_str(), r.runs, r.note.c_str());
     }
   }
 
@@ -377,18 +392,20 @@ int main(int argc, char** argv) {
     };
     constexpr double target = 3;  // the performance issue's goal, in wall time
 
-    std::printf("\n## File to file: read, vertex normals, write the same format\n\n"
-                "Whole processes, each run on its own: read the mesh, compute area-weighted vertex normals, write "
-                "the mesh with its normals in the format it came in. The input has no normals. Median wall time "
-                "of the runs and the largest peak resident memory, from `/usr/bin/time -v`. **Target (performance "
-                "issue): the `normalkit` CLI at least %.0f× faster than Open3D in wall time, in every format.** "
-                "*Open3D ÷ normalkit* divides Open3D's number by that of `normalkit normals --weighting area` "
-                "on the same file in the same run (above 1: normalkit is faster, or smaller).\n\n",
-                target);
-    std::printf("| format | input | Open3D wall s | normalkit wall s | Open3D ÷ normalkit, wall | %.0f× target | "
-                "Open3D peak MiB | normalkit peak MiB | Open3D ÷ normalkit, memory |\n"
-                "| --- | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: |\n",
-                target);
+    std::printf(
+        "\n## File to file: read, vertex normals, write the same format\n\n"
+        "Whole processes, each run on its own: read the mesh, compute area-weighted vertex normals, write "
+        "the mesh with its normals in the format it came in. The input has no normals. Median wall time "
+        "of the runs and the largest peak resident memory, from `/usr/bin/time -v`. **Target (performance "
+        "issue): the `normalkit` CLI at least %.0f× faster than Open3D in wall time, in every format.** "
+        "*Open3D ÷ normalkit* divides Open3D's number by that of `normalkit normals --weighting area` "
+        "on the same file in the same run (above 1: normalkit is faster, or smaller).\n\n",
+        target);
+    std::printf(
+        "| format | input | Open3D wall s | normalkit wall s | Open3D ÷ normalkit, wall | %.0f× target | "
+        "Open3D peak MiB | normalkit peak MiB | Open3D ÷ normalkit, memory |\n"
+        "| --- | --- | ---: | ---: | ---: | --- | ---: | ---: | ---: |\n",
+        target);
     for (const auto& file_format : file_formats) {
       const FileTool* open3d = find_tool(file_format, "Open3D");
       const FileTool* nk = find_tool(file_format, "normalkit normals --weighting area");
@@ -407,11 +424,12 @@ int main(int argc, char** argv) {
                   nk ? format("%.0f", n.rss_mib).c_str() : "–", ratio(o.rss_mib / n.rss_mib).c_str());
     }
 
-    std::printf("\nEvery program, with where its time went (the last run's phases: Open3D's as measured inside "
-                "the program, normalkit's from `--stats`; the rest of the wall time is start-up, exit and "
-                "freeing memory).\n\n"
-                "| format | tool | runs | wall s (median) | peak RSS MiB | Open3D ÷ this, wall | phases (read / normals / "
-                "write, ms) | note |\n| --- | --- | ---: | ---: | ---: | ---: | --- | --- |\n");
+    std::printf(
+        "\nEvery program, with where its time went (the last run's phases: Open3D's as measured inside "
+        "the program, normalkit's from `--stats`; the rest of the wall time is start-up, exit and "
+        "freeing memory).\n\n"
+        "| format | tool | runs | wall s (median) | peak RSS MiB | Open3D ÷ this, wall | phases (read / normals / "
+        "write, ms) | note |\n| --- | --- | ---: | ---: | ---: | ---: | --- | --- |\n");
     for (const auto& file_format : file_formats) {
       const FileTool* open3d = find_tool(file_format, "Open3D");
       const double open3d_wall = open3d ? summarise(*open3d).wall : NAN;

@@ -70,21 +70,21 @@ struct CornerOptions {
 // Undirected edges (of the welded mesh, when welding) by why they are sharp. An edge can have
 // several reasons; `sharp` counts each edge once.
 struct SharpEdgeCounts {
-  std::size_t sharp = 0;               // edges with >= 2 faces across which some pair is not smoothed
+  std::size_t sharp = 0;  // edges with >= 2 faces across which some pair is not smoothed
   std::size_t by_crease_angle = 0;
   std::size_t by_smoothing_group = 0;
-  std::size_t by_list = 0;             // listed edges that have >= 2 faces
+  std::size_t by_list = 0;  // listed edges that have >= 2 faces
   std::size_t by_flat_face = 0;
-  std::size_t non_manifold = 0;        // edges with > 2 faces (sharp when sharp_non_manifold)
-  std::size_t boundary = 0;            // edges with one face: they bound a fan and separate nothing
-  std::size_t unmatched_listed = 0;    // distinct sharp_edges pairs that are no edge of the mesh
+  std::size_t non_manifold = 0;      // edges with > 2 faces (sharp when sharp_non_manifold)
+  std::size_t boundary = 0;          // edges with one face: they bound a fan and separate nothing
+  std::size_t unmatched_listed = 0;  // distinct sharp_edges pairs that are no edge of the mesh
 };
 
 struct CornerDiagnostics {
-  std::size_t fans = 0;               // smooth fans over all vertices (the vertices a split would make)
-  std::size_t degenerate_faces = 0;   // zero area: weight 0; their corners take their fan's normal
-  std::size_t isolated_fans = 0;      // fans of zero-area faces only: normal (0,0,0)
-  std::size_t cancelled_fans = 0;     // |sum| <= 1e-4 * sum of |terms|: the largest-weight face's normal
+  std::size_t fans = 0;              // smooth fans over all vertices (the vertices a split would make)
+  std::size_t degenerate_faces = 0;  // zero area: weight 0; their corners take their fan's normal
+  std::size_t isolated_fans = 0;     // fans of zero-area faces only: normal (0,0,0)
+  std::size_t cancelled_fans = 0;    // |sum| <= 1e-4 * sum of |terms|: the largest-weight face's normal
   std::size_t welded_vertices = 0;
   SharpEdgeCounts edges;
 
@@ -144,7 +144,8 @@ struct WeightedNormalOptions {
 };
 
 // One normal per corner, in index order. `out` must have indices.size() entries.
-CornerDiagnostics weighted_normals(const MeshView& mesh, std::span<Vec3> out, const WeightedNormalOptions& options = {});
+CornerDiagnostics weighted_normals(const MeshView& mesh, std::span<Vec3> out,
+                                   const WeightedNormalOptions& options = {});
 std::vector<Vec3> weighted_normals(const MeshView& mesh, const WeightedNormalOptions& options = {});
 CornerDiagnostics weighted_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
                                    const WeightedNormalOptions& options = {});

@@ -36,9 +36,7 @@ struct MeshView {
 
   bool triangles_only() const { return face_offsets.empty(); }
   std::size_t vertex_count() const { return positions.size(); }
-  std::size_t face_count() const {
-    return face_offsets.empty() ? indices.size() / 3 : face_offsets.size() - 1;
-  }
+  std::size_t face_count() const { return face_offsets.empty() ? indices.size() / 3 : face_offsets.size() - 1; }
   std::size_t face_begin(std::size_t f) const { return face_offsets.empty() ? 3 * f : face_offsets[f]; }
   std::size_t face_end(std::size_t f) const { return face_offsets.empty() ? 3 * f + 3 : face_offsets[f + 1]; }
   std::size_t face_size(std::size_t f) const { return face_end(f) - face_begin(f); }
@@ -83,7 +81,7 @@ struct Mesh {
   std::vector<std::uint32_t> indices;
   std::vector<std::uint32_t> face_offsets;  // empty: triangles only
 
-  std::vector<Vec3> normals;                // per vertex, or indexed by normal_indices
+  std::vector<Vec3> normals;                  // per vertex, or indexed by normal_indices
   std::vector<std::uint32_t> normal_indices;  // empty, or one per corner
   std::vector<Vec2> texcoords;
   std::vector<std::uint32_t> texcoord_indices;
@@ -98,9 +96,9 @@ struct Mesh {
   std::vector<std::int32_t> face_groups;             // index into group_names, -1 = none
   std::vector<std::string> material_names;
   std::vector<std::string> group_names;
-  std::vector<std::string> material_libraries;       // OBJ mtllib file names
-  std::vector<std::string> comments;                 // header comments (OBJ '#', PLY comment, OFF '#')
-  std::vector<std::string> obj_info;                 // PLY obj_info lines
+  std::vector<std::string> material_libraries;  // OBJ mtllib file names
+  std::vector<std::string> comments;            // header comments (OBJ '#', PLY comment, OFF '#')
+  std::vector<std::string> obj_info;            // PLY obj_info lines
   // Encoding the file was read with ("ascii", "binary_little_endian", "binary_big_endian"),
   // so a writer can keep it; empty for meshes not read from a file.
   std::string source_encoding;
@@ -131,7 +129,9 @@ struct Mesh {
   MeshView view() const { return {positions, indices, face_offsets}; }
   std::size_t vertex_count() const { return positions.size(); }
   std::size_t face_count() const { return view().face_count(); }
-  bool has_per_vertex_normals() const { return normal_indices.empty() && !normals.empty() && normals.size() == positions.size(); }
+  bool has_per_vertex_normals() const {
+    return normal_indices.empty() && !normals.empty() && normals.size() == positions.size();
+  }
 };
 
 }  // namespace nk

@@ -56,20 +56,20 @@ struct OrientedComponent {
   std::uint32_t first_face = 0;  // the lowest face, where the search started
   std::size_t face_count = 0;
   std::size_t flipped_faces = 0;
-  bool closed = false;      // every edge of its faces has exactly two faces (both in this component)
-  bool orientable = true;   // false: it has conflict edges
+  bool closed = false;     // every edge of its faces has exactly two faces (both in this component)
+  bool orientable = true;  // false: it has conflict edges
   FacingRule decided_by = FacingRule::Majority;
   double area = 0;
-  double volume = 0;        // signed volume V (see above) after orientation
-  double score = 0;         // 3 V / (area * radius), radius the largest distance of a corner from c
+  double volume = 0;                 // signed volume V (see above) after orientation
+  double score = 0;                  // 3 V / (area * radius), radius the largest distance of a corner from c
   std::array<double, 3> centroid{};  // c: area centroid of its faces
 };
 
 struct OrientReport {
   std::size_t flipped_faces = 0;
-  std::size_t boundary_edges = 0;                    // edges of one face only
-  std::vector<OrientedComponent> components;         // ordered by first face
-  std::vector<std::uint32_t> face_component;         // per face: index into components
+  std::size_t boundary_edges = 0;             // edges of one face only
+  std::vector<OrientedComponent> components;  // ordered by first face
+  std::vector<std::uint32_t> face_component;  // per face: index into components
   // Undirected edges {a, b}, a < b, sorted. Non-manifold: used by three or more faces, not crossed.
   // Conflict: manifold edges whose two faces still disagree after repair (non-orientable components).
   std::vector<std::array<std::uint32_t, 2>> non_manifold_edges;

@@ -56,8 +56,8 @@ class Topology {
   std::span<const std::uint32_t> corner_offsets() const { return corner_offsets_; }
   std::span<const std::uint32_t> vertex_corners() const { return vertex_corners_; }
   std::span<const std::uint32_t> corners_of(std::uint32_t vertex) const {
-    return std::span<const std::uint32_t>(vertex_corners_).subspan(
-        corner_offsets_[vertex], corner_offsets_[vertex + 1] - corner_offsets_[vertex]);
+    return std::span<const std::uint32_t>(vertex_corners_)
+        .subspan(corner_offsets_[vertex], corner_offsets_[vertex + 1] - corner_offsets_[vertex]);
   }
   // corner -> face (empty for triangle meshes: the face of corner c is c / 3).
   std::uint32_t face_of_corner(std::uint32_t corner) const {

@@ -83,9 +83,12 @@ MeshReport analyze(const MeshView& mesh) {
     if (a > b && reverse_run > 0) continue;  // counted with its reverse run
     const std::size_t uses = run + reverse_run;
     ++report.edges;
-    if (uses == 1) ++report.boundary_edges;
-    else if (uses > 2) ++report.non_manifold_edges;
-    else if (run == 2 || reverse_run == 2) ++report.inconsistent_edges;
+    if (uses == 1)
+      ++report.boundary_edges;
+    else if (uses > 2)
+      ++report.non_manifold_edges;
+    else if (run == 2 || reverse_run == 2)
+      ++report.inconsistent_edges;
   }
   report.components = count_components(mesh);
   return report;

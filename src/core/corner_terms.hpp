@@ -36,7 +36,10 @@ inline constexpr float max_weight = 1e30f;
 inline Vec3 operator-(const Vec3& a, const Vec3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 inline Vec3 operator+(const Vec3& a, const Vec3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
 inline Vec3 operator*(const Vec3& a, float s) { return {a.x * s, a.y * s, a.z * s}; }
-inline Vec3& operator+=(Vec3& a, const Vec3& b) { a.x += b.x, a.y += b.y, a.z += b.z; return a; }
+inline Vec3& operator+=(Vec3& a, const Vec3& b) {
+  a.x += b.x, a.y += b.y, a.z += b.z;
+  return a;
+}
 inline float dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 inline Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
@@ -231,9 +234,8 @@ inline bool face_terms(Weighting weighting, std::size_t size, const Position& po
                        float& direction_length, float* weights) {
   if (size != 3) return polygon_terms(weighting, size, position, scale, direction, direction_length, weights);
   FaceTerms<3> t;
-  const bool ok = dispatch(weighting, [&]<Weighting W>() {
-    return triangle_terms<W>(position(0), position(1), position(2), scale, t);
-  });
+  const bool ok = dispatch(
+      weighting, [&]<Weighting W>() { return triangle_terms<W>(position(0), position(1), position(2), scale, t); });
   if (!ok) return false;
   direction = t.direction, direction_length = t.direction_length;
   weights[0] = t.weight[0], weights[1] = t.weight[1], weights[2] = t.weight[2];

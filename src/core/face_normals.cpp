@@ -25,9 +25,9 @@ Diagnostics face_normals(const MeshView& mesh, std::span<Vec3> out, const Normal
         for (std::size_t f = range.begin(); f < range.end(); ++f) {
           const std::uint32_t* corner = mesh.indices.data() + mesh.face_begin(f);
           auto position = [&](std::size_t k) { return mesh.positions[corner[k]]; };
-          const Vec3 vector = mesh.face_size(f) == 3
-                                  ? detail::cross((position(1) - position(0)) * scale, (position(2) - position(0)) * scale)
-                                  : detail::newell_vector(mesh.face_size(f), position, scale);
+          const Vec3 vector = mesh.face_size(f) == 3 ? detail::cross((position(1) - position(0)) * scale,
+                                                                     (position(2) - position(0)) * scale)
+                                                     : detail::newell_vector(mesh.face_size(f), position, scale);
           const float length = detail::length(vector);
           if (length > 0) {
             out[f] = vector * (1.0f / length);

@@ -74,7 +74,7 @@ struct FaceCache {
     std::uint32_t face = empty;
     float length = 0;  // 0: zero area
     Vec3 direction;
-    Vec3 unit;         // direction / length: computed once per face, not at each of its corners
+    Vec3 unit;  // direction / length: computed once per face, not at each of its corners
     float weight[max_corners] = {};
   };
   std::vector<Entry> entries = std::vector<Entry>(capacity);

@@ -86,7 +86,10 @@ Box scan(std::span<const Vec3> positions) {
         box.join(scan_range(positions, range.begin(), range.end()));
         return box;
       },
-      [](Box a, const Box& b) { a.join(b); return a; });
+      [](Box a, const Box& b) {
+        a.join(b);
+        return a;
+      });
 }
 
 float scale_for(const Box& box) {
@@ -110,8 +113,8 @@ float position_scale(std::span<const Vec3> positions) { return scale_for(scan(po
 
 void check_output_size(std::size_t got, std::size_t want, const char* what) {
   if (got != want)
-    throw Error("output span has " + std::to_string(got) + " entries, but the mesh has " + std::to_string(want) +
-                " " + what);
+    throw Error("output span has " + std::to_string(got) + " entries, but the mesh has " + std::to_string(want) + " " +
+                what);
 }
 
 void check_position_count(std::size_t positions, std::size_t vertices) {
@@ -194,7 +197,8 @@ BlockBounds check_indices(const MeshView& mesh) {
       std::size_t face = c / 3;
       if (!mesh.face_offsets.empty())
         face = std::size_t(std::upper_bound(mesh.face_offsets.begin(), mesh.face_offsets.end(), c) -
-                           mesh.face_offsets.begin()) - 1;
+                           mesh.face_offsets.begin()) -
+               1;
       throw Error("index " + std::to_string(c) + " of face " + std::to_string(face) + " is " +
                   std::to_string(indices[c]) + ", but there are " + std::to_string(vertex_count) + " vertices");
     }

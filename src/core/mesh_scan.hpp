@@ -78,8 +78,8 @@ inline bool block_touches(const BlockBounds& bounds, std::size_t block, std::uin
 // Calls visit(corner, vertex) for every corner whose vertex lies in [first, end), in ascending
 // corner order, skipping blocks that cannot contain one.
 template <typename Visit>
-void for_corners_in_range(const MeshView& mesh, const BlockBounds& bounds, std::uint32_t first,
-                          std::uint32_t end, const Visit& visit) {
+void for_corners_in_range(const MeshView& mesh, const BlockBounds& bounds, std::uint32_t first, std::uint32_t end,
+                          const Visit& visit) {
   const std::size_t faces = mesh.face_count();
   for (std::size_t b = 0; b < bounds.block_count(); ++b) {
     if (!block_touches(bounds, b, first, end)) continue;

@@ -16,11 +16,14 @@ void for_vertex_ranges(std::size_t vertex_count, std::size_t face_count, const B
     return;
   }
   const std::size_t ranges = vertex_range_count(vertex_count, bounds, threads);
-  tbb::parallel_for(std::size_t(0), ranges, [&](std::size_t r) {
-    const std::size_t first = vertex_count * r / ranges;
-    const std::size_t end = vertex_count * (r + 1) / ranges;
-    body(std::uint32_t(first), std::uint32_t(end));
-  }, tbb::simple_partitioner());
+  tbb::parallel_for(
+      std::size_t(0), ranges,
+      [&](std::size_t r) {
+        const std::size_t first = vertex_count * r / ranges;
+        const std::size_t end = vertex_count * (r + 1) / ranges;
+        body(std::uint32_t(first), std::uint32_t(end));
+      },
+      tbb::simple_partitioner());
 }
 
 }  // namespace nk::detail

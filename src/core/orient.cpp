@@ -47,14 +47,14 @@ struct Link {
 
 // The edges of one block of vertices (see classify_edges).
 struct Edges {
-  std::vector<Link> links;           // sorted by edge, then by face
-  std::vector<Edge> non_manifold;    // sorted
+  std::vector<Link> links;         // sorted by edge, then by face
+  std::vector<Edge> non_manifold;  // sorted
   std::size_t boundary = 0;
 };
 
 // One use of edge {a, b}, a < b, seen from vertex a.
 struct EdgeUse {
-  std::uint32_t other;    // b
+  std::uint32_t other;  // b
   std::uint32_t face;
   std::uint32_t forward;  // 1 when the face goes from a to b
 };
@@ -152,7 +152,8 @@ bool is_open(const MeshView& mesh, const Adjacency& adjacency, std::size_t f) {
 constexpr std::uint32_t unreached = 0xffffffffu;
 
 // Fills component (per face) and parity; returns the number of components.
-std::size_t search(const Adjacency& adjacency, std::vector<std::uint32_t>& component, std::vector<std::uint8_t>& parity) {
+std::size_t search(const Adjacency& adjacency, std::vector<std::uint32_t>& component,
+                   std::vector<std::uint8_t>& parity) {
   const std::size_t face_count = adjacency.offsets.size() - 1;
   component.assign(face_count, unreached);
   parity.assign(face_count, 0);
@@ -184,7 +185,9 @@ struct Point {
   double x, y, z;
 };
 Point operator-(const Point& a, const Point& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Point cross(const Point& a, const Point& b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+Point cross(const Point& a, const Point& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
 double dot(const Point& a, const Point& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 double norm(const Point& a) { return std::sqrt(dot(a, a)); }
 Point point(const Vec3& v) { return {v.x, v.y, v.z}; }
@@ -192,10 +195,10 @@ Point point(const Vec3& v) { return {v.x, v.y, v.z}; }
 // Per component, accumulated in face order.
 struct Sums {
   double area = 0, weighted[3] = {0, 0, 0};  // area and area-weighted triangle centroids
-  double corner_sum[3] = {0, 0, 0};           // for a component of zero area
+  double corner_sum[3] = {0, 0, 0};          // for a component of zero area
   std::size_t corners = 0;
-  double volume_kept = 0;                     // cone volume with the search's parities
-  double area_flipped = 0;                    // area the search's parities reverse
+  double volume_kept = 0;   // cone volume with the search's parities
+  double area_flipped = 0;  // area the search's parities reverse
   std::size_t faces_flipped = 0;
   double radius = 0;
 };
@@ -284,7 +287,8 @@ Orientation orient_faces(const MeshView& mesh, const OrientOptions& options) {
   const std::size_t component_count = search(adjacency, report.face_component, parity);
   for (const Edges& part : edges) {
     report.boundary_edges += part.boundary;
-    report.non_manifold_edges.insert(report.non_manifold_edges.end(), part.non_manifold.begin(), part.non_manifold.end());
+    report.non_manifold_edges.insert(report.non_manifold_edges.end(), part.non_manifold.begin(),
+                                     part.non_manifold.end());
   }
 
   report.components.resize(component_count);
@@ -331,7 +335,8 @@ Orientation orient_faces(const MeshView& mesh, const OrientOptions& options) {
     report.flipped_faces += component.flipped_faces;
   }
   result.flip.resize(face_count);
-  for (std::size_t f = 0; f < face_count; ++f) result.flip[f] = std::uint8_t(parity[f] ^ invert[report.face_component[f]]);
+  for (std::size_t f = 0; f < face_count; ++f)
+    result.flip[f] = std::uint8_t(parity[f] ^ invert[report.face_component[f]]);
   return result;
 }
 
@@ -339,8 +344,12 @@ Orientation orient_faces(const MeshView& mesh, const OrientOptions& options) {
 
 namespace {
 
-std::size_t face_begin(std::span<const std::uint32_t> offsets, std::size_t f) { return offsets.empty() ? 3 * f : offsets[f]; }
-std::size_t face_end(std::span<const std::uint32_t> offsets, std::size_t f) { return offsets.empty() ? 3 * f + 3 : offsets[f + 1]; }
+std::size_t face_begin(std::span<const std::uint32_t> offsets, std::size_t f) {
+  return offsets.empty() ? 3 * f : offsets[f];
+}
+std::size_t face_end(std::span<const std::uint32_t> offsets, std::size_t f) {
+  return offsets.empty() ? 3 * f + 3 : offsets[f + 1];
+}
 
 // (c0, c1, ..., c[k-1]) -> (c0, c[k-1], ..., c1), for groups of `group` values per corner.
 template <typename T>
@@ -384,8 +393,8 @@ void flip_faces(Mesh& mesh, std::span<const std::uint8_t> flip) {
   check_flip_size(flip.size(), mesh.face_count());
   auto check_parallel = [&](const std::vector<std::uint32_t>& values, const char* name) {
     if (!values.empty() && values.size() != mesh.indices.size())
-      throw Error(std::string("flip_faces: ") + name + " has " + std::to_string(values.size()) + " entries, but there are " +
-                  std::to_string(mesh.indices.size()) + " corners");
+      throw Error(std::string("flip_faces: ") + name + " has " + std::to_string(values.size()) +
+                  " entries, but there are " + std::to_string(mesh.indices.size()) + " corners");
   };
   check_parallel(mesh.normal_indices, "normal_indices");
   check_parallel(mesh.texcoord_indices, "texcoord_indices");

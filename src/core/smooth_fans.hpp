@@ -48,7 +48,7 @@ struct SharpRules {
   float crease_cos2 = 0;                 // crease_cos squared
   std::span<const std::uint32_t> smoothing_groups;
   std::span<const std::uint8_t> flat_faces;
-  std::vector<std::uint64_t> listed;     // sorted distinct edge keys over canonical vertices
+  std::vector<std::uint64_t> listed;  // sorted distinct edge keys over canonical vertices
   bool sharp_non_manifold = true;
 };
 
@@ -74,7 +74,7 @@ struct FanSlot {
   Vec3 direction;    // the term is direction * weight
   float length = 0;  // |direction|
   float weight = 0;
-  Vec3 unit;         // unit face normal (filled when asked for)
+  Vec3 unit;            // unit face normal (filled when asked for)
   bool usable = false;  // the face has nonzero area
 };
 
@@ -96,8 +96,8 @@ struct FanScratch {
   // The other ends of each corner's two edges, apart from the slots so that the search for
   // the corner across an edge compares whole vectors at a time.
   std::vector<std::uint32_t> next, previous;
-  std::vector<std::uint32_t> root;        // per slot: smallest slot of its fan, after group_fans
-  std::vector<std::uint8_t> anchored;     // per slot: usable, or attached to a usable fan
+  std::vector<std::uint32_t> root;     // per slot: smallest slot of its fan, after group_fans
+  std::vector<std::uint8_t> anchored;  // per slot: usable, or attached to a usable fan
   std::vector<EdgeEnd> ends;
   std::vector<std::array<std::uint32_t, 2>> deferred;  // smooth pairs involving a zero-area face
   // Per-slot accumulators for the callers' sums (one per fan, at the fan's root slot).
@@ -170,13 +170,17 @@ inline std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t
 // The smaller slot becomes the root, so a fan's root is its first corner.
 inline void unite(std::vector<std::uint32_t>& parent, std::uint32_t i, std::uint32_t j) {
   i = find_root(parent, i), j = find_root(parent, j);
-  if (i < j) parent[j] = i;
-  else if (j < i) parent[i] = j;
+  if (i < j)
+    parent[j] = i;
+  else if (j < i)
+    parent[i] = j;
 }
 
 inline void join_slots(FanScratch& s, std::uint32_t i, std::uint32_t j) {
-  if (s.slots[i].usable && s.slots[j].usable) unite(s.root, i, j);
-  else s.deferred.push_back({i, j});
+  if (s.slots[i].usable && s.slots[j].usable)
+    unite(s.root, i, j);
+  else
+    s.deferred.push_back({i, j});
 }
 
 // Zero-area corners: attach each to a usable fan (repeating, so chains of them reach one),
@@ -254,8 +258,10 @@ inline void group_fans_general(std::uint32_t v, const SharpRules& rules, FanScra
           const unsigned sources = pair_sources(rules, s.slots[i], s.slots[j], listed, counting);
           edge_sources |= sources;
           if (all_sharp) continue;
-          if (sources == 0) join_slots(s, i, j);
-          else separated = true;
+          if (sources == 0)
+            join_slots(s, i, j);
+          else
+            separated = true;
         }
       }
     }
@@ -309,7 +315,7 @@ inline bool group_fans_manifold(std::uint32_t v, const SharpRules& rules, FanScr
   if (n > fast_path_corners) return false;
   constexpr std::uint32_t none = 0xffffffffu;
   std::uint32_t partner[fast_path_corners];  // across slot i's next edge
-  bool open_behind[fast_path_corners];        // slot i's previous edge is a boundary
+  bool open_behind[fast_path_corners];       // slot i's previous edge is a boundary
   const std::uint32_t* next = s.next.data();
   const std::uint32_t* previous = s.previous.data();
   // The vertex qualifies when no two slots share a next vertex and none share a previous one:

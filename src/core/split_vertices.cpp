@@ -27,8 +27,8 @@
 #include <tbb/parallel_for.h>
 
 #include "mesh_scan.hpp"
-#include "vertex_order.hpp"
 #include "normalkit/error.hpp"
+#include "vertex_order.hpp"
 
 namespace nk {
 namespace {
@@ -50,7 +50,8 @@ std::uint64_t mix(std::uint64_t h) {  // MurmurHash3 / splitmix64 finaliser
 // The attribute tuple of each corner, compared bit by bit.
 class CornerTuples {
  public:
-  CornerTuples(std::span<const Vec3> normals, const CornerTexcoords& texcoords) : normals_(normals), texcoords_(texcoords) {}
+  CornerTuples(std::span<const Vec3> normals, const CornerTexcoords& texcoords)
+      : normals_(normals), texcoords_(texcoords) {}
 
   bool same(std::uint32_t a, std::uint32_t b) const {
     if (!same(normals_[a], normals_[b])) return false;
@@ -95,7 +96,10 @@ class CopyFinder {
   static constexpr std::uint32_t chain_limit = 16;
 
   CopyFinder(std::size_t vertex_count, std::span<const std::uint32_t> indices, const CornerTuples& tuples)
-      : indices_(indices), tuples_(tuples), first_corner_(vertex_count, none), copies_of_(vertex_count, 0),
+      : indices_(indices),
+        tuples_(tuples),
+        first_corner_(vertex_count, none),
+        copies_of_(vertex_count, 0),
         chain_head_(vertex_count, none) {
     // Address space only: pages are touched as copies are made, and the vector never moves.
     copies_.reserve(indices.size());
@@ -237,7 +241,8 @@ std::vector<T> from_source_corners(std::span<const std::uint32_t> source_corner,
 
 }  // namespace
 
-VertexSplit split_vertices(const MeshView& mesh, std::span<const Vec3> corner_normals, const CornerTexcoords& texcoords) {
+VertexSplit split_vertices(const MeshView& mesh, std::span<const Vec3> corner_normals,
+                           const CornerTexcoords& texcoords) {
   check_inputs(mesh, corner_normals, texcoords);
   const std::size_t vertex_count = mesh.vertex_count(), corner_count = mesh.indices.size();
   const CornerTuples tuples(corner_normals, texcoords);
@@ -246,7 +251,8 @@ VertexSplit split_vertices(const MeshView& mesh, std::span<const Vec3> corner_no
   VertexSplit split;
   split.input_vertices = vertex_count;
   split.indices.reserve(corner_count);  // filled in order, without zeroing 4 bytes per corner first
-  for (std::size_t c = 0; c < corner_count; ++c) split.indices.push_back(finder.local_id(std::uint32_t(c), mesh.indices[c]));
+  for (std::size_t c = 0; c < corner_count; ++c)
+    split.indices.push_back(finder.local_id(std::uint32_t(c), mesh.indices[c]));
 
   // Number the copies: base[v] = copies of the vertices before v (an unused vertex keeps one).
   std::vector<std::uint32_t>& base = finder.copies_of();
@@ -256,7 +262,8 @@ VertexSplit split_vertices(const MeshView& mesh, std::span<const Vec3> corner_no
     count = total;
     total += copies;
   }
-  if (total >= std::numeric_limits<std::uint32_t>::max()) throw Error("split_vertices: too many vertices after the split");
+  if (total >= std::numeric_limits<std::uint32_t>::max())
+    throw Error("split_vertices: too many vertices after the split");
 
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, corner_count, 1 << 16), [&](const auto& range) {
     for (std::size_t c = range.begin(); c < range.end(); ++c) split.indices[c] += base[mesh.indices[c]];
@@ -268,7 +275,8 @@ VertexSplit split_vertices(const MeshView& mesh, std::span<const Vec3> corner_no
     split.new_to_old.insert(split.new_to_old.end(), end - base[v], v);
     split.source_corner[base[v]] = finder.first_corner()[v];
   }
-  for (const Copy& copy : finder.copies()) split.source_corner[base[mesh.indices[copy.corner]] + copy.local] = copy.corner;
+  for (const Copy& copy : finder.copies())
+    split.source_corner[base[mesh.indices[copy.corner]] + copy.local] = copy.corner;
   return split;
 }
 
@@ -283,7 +291,8 @@ SplitMesh split_vertices(Mesh mesh, std::span<const Vec3> corner_normals) {
   // Everything is computed before any field is replaced: corner_normals may view this mesh's data.
   std::vector<Vec3> normals = from_source_corners<Vec3>(source, [&](std::uint32_t c) { return corner_normals[c]; });
   if (corner_texcoords)
-    mesh.texcoords = from_source_corners<Vec2>(source, [&](std::uint32_t c) { return mesh.texcoords[mesh.texcoord_indices[c]]; });
+    mesh.texcoords =
+        from_source_corners<Vec2>(source, [&](std::uint32_t c) { return mesh.texcoords[mesh.texcoord_indices[c]]; });
   else if (!mesh.texcoords.empty())
     mesh.texcoords = gather(mesh.texcoords, new_to_old);
   mesh.texcoord_indices.clear();
@@ -305,8 +314,8 @@ std::vector<std::uint32_t> first_use_order(const MeshView& mesh) {
 Mesh renumber_vertices(Mesh mesh, std::span<const std::uint32_t> new_to_old) {
   const std::size_t vertex_count = mesh.vertex_count();
   if (new_to_old.size() != vertex_count)
-    throw Error("renumber_vertices: the order has " + std::to_string(new_to_old.size()) + " entries, but the mesh has " +
-                std::to_string(vertex_count) + " vertices");
+    throw Error("renumber_vertices: the order has " + std::to_string(new_to_old.size()) +
+                " entries, but the mesh has " + std::to_string(vertex_count) + " vertices");
   std::vector<std::uint32_t> old_to_new(vertex_count, none);
   for (std::size_t n = 0; n < vertex_count; ++n) {
     const std::uint32_t old_vertex = new_to_old[n];

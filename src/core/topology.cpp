@@ -16,9 +16,9 @@
 
 #include "corner_cache.hpp"
 #include "mesh_scan.hpp"
+#include "normalkit/weld.hpp"
 #include "one_fan_vertices.hpp"
 #include "vertex_order.hpp"
-#include "normalkit/weld.hpp"
 
 namespace nk {
 
@@ -28,7 +28,8 @@ namespace {
 // passes use the normal kernels' vertex-range partition, so each list comes out ascending and
 // the arrays are the same for any thread count.
 template <typename Array>
-void build_lists(const MeshView& mesh, const detail::BlockBounds& bounds, Array& corner_offsets, Array& vertex_corners) {
+void build_lists(const MeshView& mesh, const detail::BlockBounds& bounds, Array& corner_offsets,
+                 Array& vertex_corners) {
   const std::size_t vertices = mesh.vertex_count();
   corner_offsets.assign(vertices + 1, 0);
   std::uint32_t* offsets = corner_offsets.data();
@@ -42,7 +43,7 @@ void build_lists(const MeshView& mesh, const detail::BlockBounds& bounds, Array&
     // Each task advances its own vertices' cursors: copy of the offsets for its range.
     std::vector<std::uint32_t> cursor(offsets + first, offsets + end);
     detail::for_corners_in_range(mesh, bounds, first, end,
-                         [&](std::uint32_t c, std::uint32_t v) { corners[cursor[v - first]++] = c; });
+                                 [&](std::uint32_t c, std::uint32_t v) { corners[cursor[v - first]++] = c; });
   });
 }
 
@@ -108,13 +109,15 @@ Topology Topology::build_from(const MeshView& input, const TopologyOptions& opti
     const std::span<const std::uint32_t> order = topology.first_use_order_;
     topology.corner_offsets_.assign(vertices + 1, 0);
     for (std::size_t n = 0; n < vertices; ++n) topology.corner_offsets_[order[n] + 1] = offsets[n + 1] - offsets[n];
-    std::partial_sum(topology.corner_offsets_.begin(), topology.corner_offsets_.end(), topology.corner_offsets_.begin());
+    std::partial_sum(topology.corner_offsets_.begin(), topology.corner_offsets_.end(),
+                     topology.corner_offsets_.begin());
     topology.vertex_corners_.resize(mesh.indices.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices, 1 << 14), [&](const tbb::blocked_range<std::size_t>& range) {
-      for (std::size_t n = range.begin(); n < range.end(); ++n)
-        std::copy(lists.begin() + offsets[n], lists.begin() + offsets[n + 1],
-                  topology.vertex_corners_.begin() + topology.corner_offsets_[order[n]]);
-    });
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices, 1 << 14),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t n = range.begin(); n < range.end(); ++n)
+                          std::copy(lists.begin() + offsets[n], lists.begin() + offsets[n + 1],
+                                    topology.vertex_corners_.begin() + topology.corner_offsets_[order[n]]);
+                      });
     topology.first_use_offsets_ = std::move(offsets);
     topology.first_use_block_min_ = std::move(renumbered_bounds.min_vertex);
     topology.first_use_block_max_ = std::move(renumbered_bounds.max_vertex);

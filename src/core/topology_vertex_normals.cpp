@@ -12,8 +12,8 @@
 // times shorter than the mesh's longest -- add up their term lengths exactly, over their
 // corners in the Topology's lists (ascending corner order, the order the scatter adds them)
 // with the scatter's own term function, and take the from-scratch decision. Same terms, same
-// order, same decision: the result is bitwise that of nk::vertex_normals. When more than a quarter of the vertices stay undecided (a mesh of
-// degenerate faces, or term lengths spread over four orders of magnitude), the sums are redone
+// order, same decision: the result is bitwise that of nk::vertex_normals. When more than a quarter of the vertices stay
+// undecided (a mesh of degenerate faces, or term lengths spread over four orders of magnitude), the sums are redone
 // with their magnitudes instead, which costs less than that many exact sums.
 #include <string>
 #include <vector>

@@ -16,11 +16,11 @@
 #include <tbb/parallel_reduce.h>
 
 #include "corner_terms.hpp"
-#include "triangle_batch.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/topology.hpp"
 #include "normalkit/weld.hpp"
+#include "triangle_batch.hpp"
 #include "vertex_order.hpp"
 #include "vertex_sums.hpp"
 
@@ -132,8 +132,8 @@ void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices
 // The same through TriangleBatch, 64 faces at a time (every other weighting).
 template <Weighting W, bool Magnitudes>
 void accumulate_block_batched(const Vec3* positions, const std::uint32_t* indices, std::size_t face_begin,
-                              std::size_t face_end, bool inside, float scale, std::uint32_t first,
-                              std::uint32_t end, SumTarget& shared_target, std::size_t& degenerate) {
+                              std::size_t face_end, bool inside, float scale, std::uint32_t first, std::uint32_t end,
+                              SumTarget& shared_target, std::size_t& degenerate) {
   SumTarget target = shared_target;  // as in accumulate_block_scalar
   TriangleBatch batch;
   for (std::size_t f0 = face_begin; f0 < face_end; f0 += TriangleBatch::capacity) {
@@ -165,11 +165,11 @@ void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float
     const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
     const bool inside = owns_all || (bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
     if constexpr (batch_pays<W>) {
-      accumulate_block_batched<W, Magnitudes>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end,
-                                              inside, scale, first, end, target, degenerate);
+      accumulate_block_batched<W, Magnitudes>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside,
+                                              scale, first, end, target, degenerate);
     } else {
-      accumulate_block_scalar<W, Magnitudes>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end,
-                                             inside, scale, first, end, target, degenerate);
+      accumulate_block_scalar<W, Magnitudes>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside,
+                                             scale, first, end, target, degenerate);
     }
   }
 }
@@ -290,13 +290,14 @@ void finish_vertex_normals(const MeshView& mesh, Weighting weighting, float scal
         c.isolated += isolated, c.cancelled += cancelled;
         return c;
       },
-      [](Counts a, const Counts& b) { return Counts{a.isolated + b.isolated, a.cancelled + b.cancelled}; });
+      [](Counts a, const Counts& b) {
+        return Counts{a.isolated + b.isolated, a.cancelled + b.cancelled};
+      });
   diagnostics.isolated_vertices = counts.isolated;
   diagnostics.cancelled_vertices = counts.cancelled;
   if (counts.cancelled == 0) return;
   cancelled_flags.assign(sums.size(), 0);
-  for (std::size_t v = 0; v < sums.size(); ++v)
-    cancelled_flags[v] = magnitudes[v] > 0 && sums[v] == Vec3{};
+  for (std::size_t v = 0; v < sums.size(); ++v) cancelled_flags[v] = magnitudes[v] > 0 && sums[v] == Vec3{};
   fall_back_to_largest_face(mesh, weighting, scale, sums, cancelled_flags);
 }
 
@@ -354,8 +355,8 @@ Diagnostics compute(const MeshView& mesh, const detail::BlockBounds& bounds, flo
   detail::first_use_order(mesh.indices, vertices, {new_to_old.get(), vertices}, {indices.get(), corners});
   const std::span<const std::uint32_t> renumbered(indices.get(), corners);
   return detail::normals_on_renumbered_copy(mesh, {new_to_old.get(), vertices}, renumbered,
-                                            detail::check_indices({mesh.positions, renumbered, mesh.face_offsets}),
-                                            out, in_given_order);
+                                            detail::check_indices({mesh.positions, renumbered, mesh.face_offsets}), out,
+                                            in_given_order);
 }
 
 }  // namespace

@@ -68,7 +68,8 @@ Vec3 weighted_fan_normal(const WeightedNormalOptions& options, double base, doub
   int strongest = 0;
   if (!options.face_strength.empty())
     for (std::size_t i = r; i < n; ++i)
-      if (s.root[i] == r && s.slots[i].usable) strongest = std::max(strongest, int(options.face_strength[s.slots[i].face]));
+      if (s.root[i] == r && s.slots[i].usable)
+        strongest = std::max(strongest, int(options.face_strength[s.slots[i].face]));
   s.terms.clear();
   for (std::uint32_t i = r; i < n; ++i) {
     const FanSlot& slot = s.slots[i];

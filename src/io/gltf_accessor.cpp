@@ -80,11 +80,12 @@ std::string component_suffix(int type, std::size_t component) {
 
 ViewBytes view_bytes(const tinygltf::Model& model, int view, const std::string& name, const std::string& what) {
   if (view < 0 || std::size_t(view) >= model.bufferViews.size())
-    io::fail(name, fmt::format("{}: bufferView {} does not exist (the document has {})", what, view, model.bufferViews.size()));
+    io::fail(name, fmt::format("{}: bufferView {} does not exist (the document has {})", what, view,
+                               model.bufferViews.size()));
   const tinygltf::BufferView& v = model.bufferViews[std::size_t(view)];
   if (v.buffer < 0 || std::size_t(v.buffer) >= model.buffers.size())
-    io::fail(name, fmt::format("{}: bufferView {} refers to buffer {}, but the document has {} buffers", what, view, v.buffer,
-                               model.buffers.size()));
+    io::fail(name, fmt::format("{}: bufferView {} refers to buffer {}, but the document has {} buffers", what, view,
+                               v.buffer, model.buffers.size()));
   const std::vector<unsigned char>& buffer = model.buffers[std::size_t(v.buffer)].data;
   if (v.byteOffset > buffer.size() || v.byteLength > buffer.size() - v.byteOffset)
     io::fail(name, fmt::format("{}: bufferView {} covers bytes {}..{} of buffer {}, which has {} bytes", what, view,
@@ -97,12 +98,32 @@ namespace {
 
 double load_component(const unsigned char* from, int component_type) {
   switch (component_type) {
-    case TINYGLTF_COMPONENT_TYPE_BYTE: { std::int8_t v; std::memcpy(&v, from, 1); return v; }
+    case TINYGLTF_COMPONENT_TYPE_BYTE: {
+      std::int8_t v;
+      std::memcpy(&v, from, 1);
+      return v;
+    }
     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return *from;
-    case TINYGLTF_COMPONENT_TYPE_SHORT: { std::int16_t v; std::memcpy(&v, from, 2); return v; }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t v; std::memcpy(&v, from, 2); return v; }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t v; std::memcpy(&v, from, 4); return v; }
-    default: { float v; std::memcpy(&v, from, 4); return v; }
+    case TINYGLTF_COMPONENT_TYPE_SHORT: {
+      std::int16_t v;
+      std::memcpy(&v, from, 2);
+      return v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+      std::uint16_t v;
+      std::memcpy(&v, from, 2);
+      return v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+      std::uint32_t v;
+      std::memcpy(&v, from, 4);
+      return v;
+    }
+    default: {
+      float v;
+      std::memcpy(&v, from, 4);
+      return v;
+    }
   }
 }
 
@@ -112,32 +133,37 @@ std::size_t check_elements(const ViewBytes& view, std::uint64_t offset, std::uin
                            const std::string& name, const std::string& what, int view_index) {
   const std::size_t stride = view.stride != 0 ? view.stride : element_size;
   if (view.stride != 0 && view.stride < element_size)
-    io::fail(name, fmt::format("{}: bufferView {} has byteStride {}, less than the {} bytes of one element", what, view_index,
-                               view.stride, element_size));
+    io::fail(name, fmt::format("{}: bufferView {} has byteStride {}, less than the {} bytes of one element", what,
+                               view_index, view.stride, element_size));
   if (count == 0) return stride;
   // Last element ends at offset + stride * (count - 1) + element_size (3.6.2.4); in 64 bits
   // with count < 2^32 and stride <= 2^32 nothing overflows.
   const bool absurd = count > std::numeric_limits<std::uint32_t>::max() || offset > view.size;
-  const std::uint64_t end = absurd ? std::numeric_limits<std::uint64_t>::max()
-                                   : offset + std::uint64_t(stride) * (count - 1) + element_size;
+  const std::uint64_t end =
+      absurd ? std::numeric_limits<std::uint64_t>::max() : offset + std::uint64_t(stride) * (count - 1) + element_size;
   if (end > view.size)
-    io::fail(name, fmt::format("{}: {} elements of {} bytes, {} bytes apart from byte {}, need {} bytes, but bufferView {} has {}",
-                               what, count, element_size, stride, offset, end, view_index, view.size));
+    io::fail(
+        name,
+        fmt::format("{}: {} elements of {} bytes, {} bytes apart from byte {}, need {} bytes, but bufferView {} has {}",
+                    what, count, element_size, stride, offset, end, view_index, view.size));
   return stride;
 }
 
 void apply_sparse(const tinygltf::Model& model, const tinygltf::Accessor& accessor, std::size_t components,
                   std::vector<double>& values, const std::string& name, const std::string& what) {
   const auto& sparse = accessor.sparse;
-  if (sparse.count < 1)
-    io::fail(name, fmt::format("{}: sparse count {} is not positive", what, sparse.count));
+  if (sparse.count < 1) io::fail(name, fmt::format("{}: sparse count {} is not positive", what, sparse.count));
   if (std::size_t(sparse.count) > accessor.count)
-    io::fail(name, fmt::format("{}: sparse count {} is more than the accessor's {} elements", what, sparse.count, accessor.count));
+    io::fail(name, fmt::format("{}: sparse count {} is more than the accessor's {} elements", what, sparse.count,
+                               accessor.count));
   const int index_type = sparse.indices.componentType;
   if (index_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && index_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
       index_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
-    io::fail(name, fmt::format("{}: sparse indices have component type {}; they must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT",
-                               what, component_type_name(index_type)));
+    io::fail(
+        name,
+        fmt::format(
+            "{}: sparse indices have component type {}; they must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT",
+            what, component_type_name(index_type)));
   if (sparse.indices.byteOffset < 0 || sparse.values.byteOffset < 0)
     io::fail(name, fmt::format("{}: sparse byteOffset is negative", what));
   const std::size_t count = std::size_t(sparse.count), index_size = component_size(index_type);
@@ -157,29 +183,34 @@ void apply_sparse(const tinygltf::Model& model, const tinygltf::Accessor& access
   for (std::size_t k = 0; k < count; ++k) {
     const double target = load_component(index_bytes + k * index_size, index_type);
     if (target >= double(accessor.count))
-      io::fail(name, fmt::format("{}: sparse index {} is {}, but the accessor has {} elements", what, k, target, accessor.count));
+      io::fail(name, fmt::format("{}: sparse index {} is {}, but the accessor has {} elements", what, k, target,
+                                 accessor.count));
     for (std::size_t c = 0; c < components; ++c)
-      values[std::size_t(target) * components + c] = load_component(value_bytes + k * value_size + c * size, accessor.componentType);
+      values[std::size_t(target) * components + c] =
+          load_component(value_bytes + k * value_size + c * size, accessor.componentType);
   }
 }
 
 }  // namespace
 
-std::vector<double> read_accessor(const tinygltf::Model& model, int index, const std::string& name, const std::string& role,
-                                  std::size_t zero_element_limit) {
+std::vector<double> read_accessor(const tinygltf::Model& model, int index, const std::string& name,
+                                  const std::string& role, std::size_t zero_element_limit) {
   if (index < 0 || std::size_t(index) >= model.accessors.size())
-    io::fail(name, fmt::format("{}: accessor {} does not exist (the document has {})", role, index, model.accessors.size()));
+    io::fail(name,
+             fmt::format("{}: accessor {} does not exist (the document has {})", role, index, model.accessors.size()));
   const tinygltf::Accessor& accessor = model.accessors[std::size_t(index)];
   const std::string what = fmt::format("{} accessor {}", role, index);
   const std::size_t size = component_size(accessor.componentType), components = component_count(accessor.type);
   if (size == 0)
-    io::fail(name, fmt::format("{}: component type {} is not a glTF component type", what, component_type_name(accessor.componentType)));
+    io::fail(name, fmt::format("{}: component type {} is not a glTF component type", what,
+                               component_type_name(accessor.componentType)));
   if (components == 0) io::fail(name, fmt::format("{}: type {} is not a glTF accessor type", what, accessor.type));
   const std::size_t element_size = size * components;
   std::vector<double> values;
   if (accessor.bufferView >= 0) {
     const ViewBytes view = view_bytes(model, accessor.bufferView, name, what);
-    const std::size_t stride = check_elements(view, accessor.byteOffset, accessor.count, element_size, name, what, accessor.bufferView);
+    const std::size_t stride =
+        check_elements(view, accessor.byteOffset, accessor.count, element_size, name, what, accessor.bufferView);
     values.resize(accessor.count * components);
     const unsigned char* base = view.data + accessor.byteOffset;
     for (std::size_t e = 0; e < accessor.count; ++e)
@@ -189,9 +220,11 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, const
     // No bufferView: all zeros (3.6.2.1), usually with a sparse substitution. Only the count
     // says how many, so it is capped by the input's size.
     if (accessor.count > zero_element_limit)
-      io::fail(name, fmt::format("{}: {} elements without a bufferView are more than normalkit accepts for this input ({}: one per "
-                                 "byte of the file and its buffers)",
-                                 what, accessor.count, zero_element_limit));
+      io::fail(name,
+               fmt::format(
+                   "{}: {} elements without a bufferView are more than normalkit accepts for this input ({}: one per "
+                   "byte of the file and its buffers)",
+                   what, accessor.count, zero_element_limit));
     values.assign(accessor.count * components, 0.0);
   }
   if (accessor.sparse.isSparse) apply_sparse(model, accessor, components, values, name, what);

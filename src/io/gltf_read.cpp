@@ -52,22 +52,27 @@ void check_glb(std::string_view bytes, const std::string& name) {
   if (const std::uint32_t version = load_u32(bytes, 4); version != 2)
     io::fail_at_byte(name, 4, fmt::format("GLB version {} is not supported (expected 2)", version));
   if (const std::uint32_t length = load_u32(bytes, 8); length != bytes.size())
-    io::fail_at_byte(name, 8, fmt::format("the GLB header declares {} bytes, but the file has {}", length, bytes.size()));
+    io::fail_at_byte(name, 8,
+                     fmt::format("the GLB header declares {} bytes, but the file has {}", length, bytes.size()));
   std::size_t at = 12;
   for (int chunk = 0; at < bytes.size(); ++chunk) {
     if (bytes.size() - at < 8) io::fail_at_byte(name, at, "the file ends inside a chunk header");
     const std::uint32_t length = load_u32(bytes, at), type = load_u32(bytes, at + 4);
     if (length > bytes.size() - at - 8)
-      io::fail_at_byte(name, at, fmt::format("chunk {} declares {} bytes, but only {} follow its header", chunk, length,
-                                             bytes.size() - at - 8));
+      io::fail_at_byte(name, at,
+                       fmt::format("chunk {} declares {} bytes, but only {} follow its header", chunk, length,
+                                   bytes.size() - at - 8));
     // "The start and the end of each chunk MUST be aligned to a 4-byte boundary" (4.4.3.1).
     if (length % 4 != 0)
       io::fail_at_byte(name, at, fmt::format("chunk {} has {} bytes, not a multiple of 4", chunk, length));
     if (chunk == 0 && type != chunk_json)
-      io::fail_at_byte(name, at + 4, fmt::format("the first chunk has type 0x{:08X}; it must be JSON (0x4E4F534A)", type));
+      io::fail_at_byte(name, at + 4,
+                       fmt::format("the first chunk has type 0x{:08X}; it must be JSON (0x4E4F534A)", type));
     if (chunk == 0 && length == 0) io::fail_at_byte(name, at, "the JSON chunk is empty");
     if (chunk == 1 && type != chunk_bin)
-      io::fail_at_byte(name, at + 4, fmt::format("the second chunk has type 0x{:08X}; normalkit expects BIN (0x004E4942) there", type));
+      io::fail_at_byte(
+          name, at + 4,
+          fmt::format("the second chunk has type 0x{:08X}; normalkit expects BIN (0x004E4942) there", type));
     at += 8 + std::size_t(length);
   }
   if (at == 12) io::fail_at_byte(name, 12, "the GLB has no JSON chunk");
@@ -76,7 +81,7 @@ void check_glb(std::string_view bytes, const std::string& name) {
 // --- tinygltf, with normalkit's file access and no image decoding --------------------------
 
 struct ExternalFiles {
-  bool allowed = false;    // false for documents read from memory without a base directory
+  bool allowed = false;  // false for documents read from memory without a base directory
   std::string first_missing;
 };
 
@@ -110,8 +115,8 @@ bool refuse_write(std::string*, const std::string&, const std::vector<unsigned c
 // Images are not decoded: normalkit needs no pixels, and decoding would cost time and lose the
 // file's bytes. Images in a bufferView stay there; images in a data: URI keep their encoded
 // bytes in Image::image (written back as a data: URI); external images keep their uri.
-bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int, const unsigned char* bytes,
-                      int size, void*) {
+bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
+                      const unsigned char* bytes, int size, void*) {
   if (image->bufferView < 0 && image->uri.empty()) image->image.assign(bytes, bytes + size);
   image->as_is = true;
   return true;
@@ -123,11 +128,13 @@ std::string trimmed(std::string text) {
   return text;
 }
 
-tinygltf::Model parse_document(std::string_view bytes, const std::string& name, const std::filesystem::path& base_directory) {
+tinygltf::Model parse_document(std::string_view bytes, const std::string& name,
+                               const std::filesystem::path& base_directory) {
   if (bytes.empty()) io::fail(name, "empty file");
   const bool binary = is_glb(bytes);
   if (binary) check_glb(bytes, name);
-  if (bytes.size() > std::numeric_limits<std::uint32_t>::max()) io::fail(name, "files of 4 GiB or more are not supported");
+  if (bytes.size() > std::numeric_limits<std::uint32_t>::max())
+    io::fail(name, "files of 4 GiB or more are not supported");
   ExternalFiles files;
   files.allowed = !base_directory.empty();
   tinygltf::TinyGLTF loader;
@@ -138,9 +145,11 @@ tinygltf::Model parse_document(std::string_view bytes, const std::string& name, 
   bool ok = false;
   const std::string base = base_directory.empty() ? std::string() : base_directory.string();
   try {
-    ok = binary ? loader.LoadBinaryFromMemory(&model, &error, &warning, reinterpret_cast<const unsigned char*>(bytes.data()),
+    ok = binary ? loader.LoadBinaryFromMemory(&model, &error, &warning,
+                                              reinterpret_cast<const unsigned char*>(bytes.data()),
                                               static_cast<unsigned int>(bytes.size()), base)
-                : loader.LoadASCIIFromString(&model, &error, &warning, bytes.data(), static_cast<unsigned int>(bytes.size()), base);
+                : loader.LoadASCIIFromString(&model, &error, &warning, bytes.data(),
+                                             static_cast<unsigned int>(bytes.size()), base);
   } catch (const std::bad_alloc&) {
     throw;
   } catch (const std::exception& e) {  // tinygltf's JSON library throws on some malformed input
@@ -149,9 +158,11 @@ tinygltf::Model parse_document(std::string_view bytes, const std::string& name, 
   if (!ok) {
     const std::string missing_name = std::filesystem::path(files.first_missing).filename().string();
     if (!files.first_missing.empty() && error.find(missing_name) != std::string::npos)
-      io::fail(name, fmt::format("external file '{}' {}", files.first_missing,
-                                 files.allowed ? "does not exist" : "cannot be read: the document was read from memory"));
-    io::fail(name, fmt::format("invalid glTF: {}", trimmed(error.empty() ? "tinygltf failed without a message" : error)));
+      io::fail(name,
+               fmt::format("external file '{}' {}", files.first_missing,
+                           files.allowed ? "does not exist" : "cannot be read: the document was read from memory"));
+    io::fail(name,
+             fmt::format("invalid glTF: {}", trimmed(error.empty() ? "tinygltf failed without a message" : error)));
   }
   return model;
 }
@@ -204,34 +215,38 @@ std::vector<std::uint32_t> triangles_of(int mode, const std::vector<std::uint32_
   return triangles;
 }
 
-const tinygltf::Accessor& accessor_at(const tinygltf::Model& model, int index, const std::string& name, const std::string& what) {
+const tinygltf::Accessor& accessor_at(const tinygltf::Model& model, int index, const std::string& name,
+                                      const std::string& what) {
   if (index < 0 || std::size_t(index) >= model.accessors.size())
-    io::fail(name, fmt::format("{} refers to accessor {}, but the document has {}", what, index, model.accessors.size()));
+    io::fail(name,
+             fmt::format("{} refers to accessor {}, but the document has {}", what, index, model.accessors.size()));
   return model.accessors[std::size_t(index)];
 }
 
-std::vector<Vec3> read_positions(const tinygltf::Model& model, int index, const std::string& name, const std::string& where,
-                                 std::size_t limit) {
+std::vector<Vec3> read_positions(const tinygltf::Model& model, int index, const std::string& name,
+                                 const std::string& where, std::size_t limit) {
   const tinygltf::Accessor& accessor = accessor_at(model, index, name, where + ": POSITION");
   if (accessor.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
     io::fail(name, fmt::format("{}: POSITION accessor {} has component type {}; normalkit reads float positions only "
                                "(KHR_mesh_quantization is not supported)",
                                where, index, gltf::component_type_name(accessor.componentType)));
   if (accessor.type != TINYGLTF_TYPE_VEC3)
-    io::fail(name, fmt::format("{}: POSITION accessor {} has type {}, expected VEC3", where, index, gltf::type_name(accessor.type)));
+    io::fail(name, fmt::format("{}: POSITION accessor {} has type {}, expected VEC3", where, index,
+                               gltf::type_name(accessor.type)));
   const std::vector<double> values = gltf::read_accessor(model, index, name, where + ": POSITION", limit);
   std::vector<Vec3> positions(values.size() / 3);
   for (std::size_t v = 0; v < positions.size(); ++v) {
     positions[v] = {float(values[3 * v]), float(values[3 * v + 1]), float(values[3 * v + 2])};
     if (!std::isfinite(positions[v].x) || !std::isfinite(positions[v].y) || !std::isfinite(positions[v].z))
-      io::fail(name, fmt::format("{}: POSITION of vertex {} is not finite ({}, {}, {})", where, v, positions[v].x, positions[v].y,
-                                 positions[v].z));
+      io::fail(name, fmt::format("{}: POSITION of vertex {} is not finite ({}, {}, {})", where, v, positions[v].x,
+                                 positions[v].y, positions[v].z));
   }
   return positions;
 }
 
-std::vector<std::uint32_t> read_corners(const tinygltf::Model& model, const tinygltf::Primitive& primitive, std::size_t vertex_count,
-                                        const std::string& name, const std::string& where, std::size_t limit) {
+std::vector<std::uint32_t> read_corners(const tinygltf::Model& model, const tinygltf::Primitive& primitive,
+                                        std::size_t vertex_count, const std::string& name, const std::string& where,
+                                        std::size_t limit) {
   std::vector<std::uint32_t> corners;
   if (primitive.indices < 0) {  // non-indexed: vertex i is corner i (3.7.2.1)
     corners.resize(vertex_count);
@@ -242,9 +257,10 @@ std::vector<std::uint32_t> read_corners(const tinygltf::Model& model, const tiny
   const int type = accessor.componentType;
   if (type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
       type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
-    io::fail(name, fmt::format("{}: indices accessor {} has component type {}; indices are UNSIGNED_BYTE, UNSIGNED_SHORT or "
-                               "UNSIGNED_INT",
-                               where, primitive.indices, gltf::component_type_name(type)));
+    io::fail(name,
+             fmt::format("{}: indices accessor {} has component type {}; indices are UNSIGNED_BYTE, UNSIGNED_SHORT or "
+                         "UNSIGNED_INT",
+                         where, primitive.indices, gltf::component_type_name(type)));
   if (accessor.type != TINYGLTF_TYPE_SCALAR)
     io::fail(name, fmt::format("{}: indices accessor {} has type {}, expected SCALAR", where, primitive.indices,
                                gltf::type_name(accessor.type)));
@@ -252,8 +268,8 @@ std::vector<std::uint32_t> read_corners(const tinygltf::Model& model, const tiny
   corners.resize(values.size());
   for (std::size_t c = 0; c < values.size(); ++c) {
     if (values[c] >= double(vertex_count))
-      io::fail(name, fmt::format("{}: index {} of accessor {} is {}, but the primitive has {} vertices", where, c, primitive.indices,
-                                 values[c], vertex_count));
+      io::fail(name, fmt::format("{}: index {} of accessor {} is {}, but the primitive has {} vertices", where, c,
+                                 primitive.indices, values[c], vertex_count));
     corners[c] = std::uint32_t(values[c]);
   }
   return corners;
@@ -267,10 +283,12 @@ Attribute read_attribute(const tinygltf::Model& model, const std::string& key, i
                                accessor.count, vertex_count));
   // NORMAL feeds Mesh::normals: float only, as POSITION (3.7.2.1 allows no other type without
   // KHR_mesh_quantization).
-  if (key == "NORMAL" && (accessor.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || accessor.type != TINYGLTF_TYPE_VEC3))
+  if (key == "NORMAL" &&
+      (accessor.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || accessor.type != TINYGLTF_TYPE_VEC3))
     io::fail(name, fmt::format("{}: NORMAL accessor {} is {} {}; normalkit reads float VEC3 normals only "
                                "(KHR_mesh_quantization is not supported)",
-                               where, index, gltf::component_type_name(accessor.componentType), gltf::type_name(accessor.type)));
+                               where, index, gltf::component_type_name(accessor.componentType),
+                               gltf::type_name(accessor.type)));
   Attribute attribute{key, accessor.componentType, accessor.type, accessor.normalized, {}};
   attribute.values = gltf::read_accessor(model, index, name, where + ": " + key, limit);
   return attribute;
@@ -290,7 +308,8 @@ PrimitiveGeometry read_primitive(const tinygltf::Model& model, std::size_t m, st
     if (key != "POSITION") geometry.attributes.push_back(read_attribute(model, key, index, n, name, where, limit));
   for (std::size_t t = 0; t < primitive.targets.size(); ++t)
     for (const auto& [key, index] : primitive.targets[t])
-      geometry.attributes.push_back(read_attribute(model, fmt::format("target{}.{}", t, key), index, n, name, where, limit));
+      geometry.attributes.push_back(
+          read_attribute(model, fmt::format("target{}.{}", t, key), index, n, name, where, limit));
   return geometry;
 }
 
@@ -311,8 +330,8 @@ const Attribute* find_attribute(const PrimitiveGeometry& geometry, const std::st
 }
 
 bool every_primitive_has(const std::vector<PrimitiveGeometry>& primitives, const std::string& key) {
-  return !primitives.empty() &&
-         std::all_of(primitives.begin(), primitives.end(), [&](const PrimitiveGeometry& g) { return find_attribute(g, key); });
+  return !primitives.empty() && std::all_of(primitives.begin(), primitives.end(),
+                                            [&](const PrimitiveGeometry& g) { return find_attribute(g, key); });
 }
 
 // The attribute keys of all primitives, in order of first appearance, with the widest type seen.
@@ -341,7 +360,8 @@ std::vector<KeyInfo> property_keys(const std::vector<PrimitiveGeometry>& primiti
   return keys;
 }
 
-void append_vertex_properties(Mesh& mesh, const std::vector<PrimitiveGeometry>& primitives, const std::vector<KeyInfo>& keys) {
+void append_vertex_properties(Mesh& mesh, const std::vector<PrimitiveGeometry>& primitives,
+                              const std::vector<KeyInfo>& keys) {
   for (const KeyInfo& info : keys) {
     for (std::size_t c = 0; c < info.components; ++c) {
       Property property;
@@ -352,7 +372,8 @@ void append_vertex_properties(Mesh& mesh, const std::vector<PrimitiveGeometry>& 
       for (const PrimitiveGeometry& g : primitives) {
         const Attribute* a = find_attribute(g, info.key);
         const std::size_t have = a ? gltf::component_count(a->type) : 0;
-        for (std::size_t v = 0; v < g.positions.size(); ++v) property.values.push_back(c < have ? a->values[v * have + c] : 0.0);
+        for (std::size_t v = 0; v < g.positions.size(); ++v)
+          property.values.push_back(c < have ? a->values[v * have + c] : 0.0);
       }
       mesh.vertex_properties.push_back(std::move(property));
     }
@@ -365,7 +386,8 @@ Mesh assemble(std::vector<PrimitiveGeometry>& primitives, const std::string& nam
   const bool texcoords = every_primitive_has(primitives, "TEXCOORD_0");
   std::size_t vertices = 0;
   for (const PrimitiveGeometry& g : primitives) vertices += g.positions.size();
-  if (vertices > std::numeric_limits<std::uint32_t>::max()) io::fail(name, "more vertices than 32-bit indices can number");
+  if (vertices > std::numeric_limits<std::uint32_t>::max())
+    io::fail(name, "more vertices than 32-bit indices can number");
   Property primitive_of_face{gltf::primitive_property, ScalarType::UInt32, false, ScalarType::UInt8, {}, {}};
   for (std::size_t k = 0; k < primitives.size(); ++k) {
     PrimitiveGeometry& g = primitives[k];
@@ -375,7 +397,8 @@ Mesh assemble(std::vector<PrimitiveGeometry>& primitives, const std::string& nam
     primitive_of_face.values.insert(primitive_of_face.values.end(), g.triangles.size() / 3, double(k));
     if (normals) {
       const std::vector<double>& n = find_attribute(g, "NORMAL")->values;
-      for (std::size_t v = 0; v < g.positions.size(); ++v) mesh.normals.push_back({float(n[3 * v]), float(n[3 * v + 1]), float(n[3 * v + 2])});
+      for (std::size_t v = 0; v < g.positions.size(); ++v)
+        mesh.normals.push_back({float(n[3 * v]), float(n[3 * v + 1]), float(n[3 * v + 2])});
     }
     if (texcoords) {
       const Attribute& t = *find_attribute(g, "TEXCOORD_0");
@@ -392,11 +415,15 @@ Mesh assemble(std::vector<PrimitiveGeometry>& primitives, const std::string& nam
 
 void check_texcoord_type(const Attribute& t, const std::string& name) {
   const bool ok = t.type == TINYGLTF_TYPE_VEC2 && (t.component_type == TINYGLTF_COMPONENT_TYPE_FLOAT ||
-                                                    ((t.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
-                                                      t.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) && t.normalized));
+                                                   ((t.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                                                     t.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) &&
+                                                    t.normalized));
   if (!ok)
-    io::fail(name, fmt::format("TEXCOORD_0 is {}{} {}; glTF texcoords are VEC2 of FLOAT or normalized UNSIGNED_BYTE / UNSIGNED_SHORT",
-                               t.normalized ? "normalized " : "", gltf::component_type_name(t.component_type), gltf::type_name(t.type)));
+    io::fail(
+        name,
+        fmt::format(
+            "TEXCOORD_0 is {}{} {}; glTF texcoords are VEC2 of FLOAT or normalized UNSIGNED_BYTE / UNSIGNED_SHORT",
+            t.normalized ? "normalized " : "", gltf::component_type_name(t.component_type), gltf::type_name(t.type)));
 }
 
 }  // namespace

@@ -62,8 +62,8 @@ ViewBytes view_bytes(const tinygltf::Model& model, int view, const std::string& 
 // and caps the elements of accessors without a bufferView at `zero_element_limit` (their count
 // is the only thing that would drive an allocation). `what` names the accessor's role in
 // messages ("mesh 0 primitive 1: POSITION").
-std::vector<double> read_accessor(const tinygltf::Model& model, int index, const std::string& name, const std::string& what,
-                                  std::size_t zero_element_limit);
+std::vector<double> read_accessor(const tinygltf::Model& model, int index, const std::string& name,
+                                  const std::string& what, std::size_t zero_element_limit);
 
 }  // namespace gltf
 }  // namespace nk

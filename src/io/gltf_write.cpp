@@ -83,12 +83,32 @@ bool fits_component(double value, int component_type) {
 
 void store_component(unsigned char* to, double value, int component_type) {
   switch (component_type) {
-    case TINYGLTF_COMPONENT_TYPE_BYTE: { const auto v = std::int8_t(value); std::memcpy(to, &v, 1); break; }
+    case TINYGLTF_COMPONENT_TYPE_BYTE: {
+      const auto v = std::int8_t(value);
+      std::memcpy(to, &v, 1);
+      break;
+    }
     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: *to = std::uint8_t(value); break;
-    case TINYGLTF_COMPONENT_TYPE_SHORT: { const auto v = std::int16_t(value); std::memcpy(to, &v, 2); break; }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { const auto v = std::uint16_t(value); std::memcpy(to, &v, 2); break; }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { const auto v = std::uint32_t(value); std::memcpy(to, &v, 4); break; }
-    default: { const auto v = float(value); std::memcpy(to, &v, 4); break; }
+    case TINYGLTF_COMPONENT_TYPE_SHORT: {
+      const auto v = std::int16_t(value);
+      std::memcpy(to, &v, 2);
+      break;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+      const auto v = std::uint16_t(value);
+      std::memcpy(to, &v, 2);
+      break;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+      const auto v = std::uint32_t(value);
+      std::memcpy(to, &v, 4);
+      break;
+    }
+    default: {
+      const auto v = float(value);
+      std::memcpy(to, &v, 4);
+      break;
+    }
   }
 }
 
@@ -98,7 +118,8 @@ void store_component(unsigned char* to, double value, int component_type) {
 // Vertex attribute elements start on 4-byte boundaries (3.6.2.4), so an element of 3 bytes
 // (u8 VEC3) or 6 (u16 VEC3) gets a padded byteStride.
 template <typename Value>
-int add_accessor(Output& out, std::size_t count, const Value& value, const AccessorSpec& spec, const std::string& what) {
+int add_accessor(Output& out, std::size_t count, const Value& value, const AccessorSpec& spec,
+                 const std::string& what) {
   const std::size_t components = gltf::component_count(spec.type), size = gltf::component_size(spec.component_type);
   const std::size_t element = components * size;
   const std::size_t stride = spec.target == TINYGLTF_TARGET_ARRAY_BUFFER ? (element + 3) / 4 * 4 : element;
@@ -142,13 +163,15 @@ int index_type_for(std::uint32_t largest, int preferred) {
 
 int add_indices(Output& out, const std::vector<std::uint32_t>& corners, int preferred, const std::string& what) {
   const std::uint32_t largest = corners.empty() ? 0 : *std::max_element(corners.begin(), corners.end());
-  const AccessorSpec spec{index_type_for(largest, preferred), TINYGLTF_TYPE_SCALAR, false, false, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER};
-  return add_accessor(out, corners.size(), [&](std::size_t e, std::size_t) { return double(corners[e]); }, spec, what);
+  const AccessorSpec spec{index_type_for(largest, preferred), TINYGLTF_TYPE_SCALAR, false, false,
+                          TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER};
+  return add_accessor(
+      out, corners.size(), [&](std::size_t e, std::size_t) { return double(corners[e]); }, spec, what);
 }
 
 // POSITION, NORMAL (VEC3) and TEXCOORD_0 (VEC2) of the given vertices, as FLOAT.
-int add_vec3_accessor(Output& out, const std::vector<Vec3>& data, const std::vector<std::uint32_t>& vertices, bool min_max,
-                      const std::string& what) {
+int add_vec3_accessor(Output& out, const std::vector<Vec3>& data, const std::vector<std::uint32_t>& vertices,
+                      bool min_max, const std::string& what) {
   return add_accessor(
       out, vertices.size(),
       [&](std::size_t e, std::size_t c) {
@@ -157,7 +180,8 @@ int add_vec3_accessor(Output& out, const std::vector<Vec3>& data, const std::vec
       },
       {.min_max = min_max}, what);
 }
-int add_texcoord_accessor(Output& out, const Mesh& mesh, const std::vector<std::uint32_t>& vertices, const std::string& what) {
+int add_texcoord_accessor(Output& out, const Mesh& mesh, const std::vector<std::uint32_t>& vertices,
+                          const std::string& what) {
   return add_accessor(
       out, vertices.size(),
       [&](std::size_t e, std::size_t c) {
@@ -170,17 +194,23 @@ int add_texcoord_accessor(Output& out, const Mesh& mesh, const std::vector<std::
 // --- checks on the mesh ---------------------------------------------------------------------
 
 void validate_for_gltf(const Mesh& mesh, const std::string& name) {
-  if (mesh.positions.empty()) fail(name, "write_gltf: the mesh has no vertices; a glTF accessor needs at least one element");
+  if (mesh.positions.empty())
+    fail(name, "write_gltf: the mesh has no vertices; a glTF accessor needs at least one element");
   if (!mesh.normal_indices.empty())
-    fail(name, "write_gltf: the mesh has per-corner normals (normal_indices), but glTF stores one normal per vertex: split "
-               "vertices first (nk::split_vertices) so that each vertex has one normal");
+    fail(name,
+         "write_gltf: the mesh has per-corner normals (normal_indices), but glTF stores one normal per vertex: split "
+         "vertices first (nk::split_vertices) so that each vertex has one normal");
   if (!mesh.texcoord_indices.empty())
-    fail(name, "write_gltf: the mesh has per-corner texcoords (texcoord_indices), but glTF stores one texcoord per vertex: split "
-               "vertices first (nk::split_vertices)");
+    fail(name,
+         "write_gltf: the mesh has per-corner texcoords (texcoord_indices), but glTF stores one texcoord per vertex: "
+         "split "
+         "vertices first (nk::split_vertices)");
   if (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size())
-    fail(name, fmt::format("write_gltf: the mesh has {} normals for {} vertices", mesh.normals.size(), mesh.positions.size()));
+    fail(name, fmt::format("write_gltf: the mesh has {} normals for {} vertices", mesh.normals.size(),
+                           mesh.positions.size()));
   if (!mesh.texcoords.empty() && mesh.texcoords.size() != mesh.positions.size())
-    fail(name, fmt::format("write_gltf: the mesh has {} texcoords for {} vertices", mesh.texcoords.size(), mesh.positions.size()));
+    fail(name, fmt::format("write_gltf: the mesh has {} texcoords for {} vertices", mesh.texcoords.size(),
+                           mesh.positions.size()));
   try {
     validate(mesh.view());
   } catch (const Error& error) {
@@ -208,8 +238,10 @@ Output minimal_document(const Mesh& mesh, const std::string& name) {
   for (std::size_t v = 0; v < vertices.size(); ++v) vertices[v] = std::uint32_t(v);
   tinygltf::Primitive primitive;
   primitive.attributes["POSITION"] = add_vec3_accessor(out, mesh.positions, vertices, true, "POSITION");
-  if (mesh.has_per_vertex_normals()) primitive.attributes["NORMAL"] = add_vec3_accessor(out, mesh.normals, vertices, false, "NORMAL");
-  if (!mesh.texcoords.empty()) primitive.attributes["TEXCOORD_0"] = add_texcoord_accessor(out, mesh, vertices, "TEXCOORD_0");
+  if (mesh.has_per_vertex_normals())
+    primitive.attributes["NORMAL"] = add_vec3_accessor(out, mesh.normals, vertices, false, "NORMAL");
+  if (!mesh.texcoords.empty())
+    primitive.attributes["TEXCOORD_0"] = add_texcoord_accessor(out, mesh, vertices, "TEXCOORD_0");
   std::vector<std::uint32_t> corners;
   for (std::size_t f = 0; f < mesh.face_count(); ++f) append_fan(mesh, f, corners);
   if (corners.empty()) {
@@ -249,7 +281,8 @@ void for_each_kept_reference(tinygltf::Model& model, Visit&& visit) {
       visit(sampler.output, fmt::format("animation {} sampler {} output", a, s));
     }
   for (std::size_t s = 0; s < model.skins.size(); ++s)
-    if (model.skins[s].inverseBindMatrices >= 0) visit(model.skins[s].inverseBindMatrices, fmt::format("skin {} inverseBindMatrices", s));
+    if (model.skins[s].inverseBindMatrices >= 0)
+      visit(model.skins[s].inverseBindMatrices, fmt::format("skin {} inverseBindMatrices", s));
   for (std::size_t m = 0; m < model.meshes.size(); ++m)
     for (std::size_t p = 0; p < model.meshes[m].primitives.size(); ++p) {
       tinygltf::Primitive& primitive = model.meshes[m].primitives[p];
@@ -263,16 +296,19 @@ void for_each_kept_reference(tinygltf::Model& model, Visit&& visit) {
 }
 
 // EXT_mesh_gpu_instancing keeps accessor indices inside a node extension (an opaque Value).
-void remap_instancing(tinygltf::Model& model, const std::vector<int>& map, const std::string& name, std::vector<bool>* mark) {
+void remap_instancing(tinygltf::Model& model, const std::vector<int>& map, const std::string& name,
+                      std::vector<bool>* mark) {
   for (std::size_t n = 0; n < model.nodes.size(); ++n) {
     auto found = model.nodes[n].extensions.find(instancing);
-    if (found == model.nodes[n].extensions.end() || !found->second.IsObject() || !found->second.Has("attributes")) continue;
+    if (found == model.nodes[n].extensions.end() || !found->second.IsObject() || !found->second.Has("attributes"))
+      continue;
     const tinygltf::Value& attributes = found->second.Get("attributes");
     tinygltf::Value::Object remapped;
     for (const std::string& key : attributes.Keys()) {
       const int index = attributes.Get(key).GetNumberAsInt();
       if (index < 0 || std::size_t(index) >= (mark ? mark->size() : map.size()))
-        fail(name, fmt::format("write_gltf: node {} {} attribute {} refers to accessor {}, which does not exist", n, instancing, key, index));
+        fail(name, fmt::format("write_gltf: node {} {} attribute {} refers to accessor {}, which does not exist", n,
+                               instancing, key, index));
       if (mark) (*mark)[std::size_t(index)] = true;
       remapped[key] = tinygltf::Value(mark ? index : map[std::size_t(index)]);
     }
@@ -305,7 +341,8 @@ void keep_unrebuilt_data(Output& out, const tinygltf::Model& source) {
   std::vector<bool> kept(accessor_count, false);
   for_each_kept_reference(out.model, [&](int& index, const std::string& what) {
     if (index < 0 || std::size_t(index) >= accessor_count)
-      fail(out.name, fmt::format("write_gltf: {} refers to accessor {}, but the document has {}", what, index, accessor_count));
+      fail(out.name,
+           fmt::format("write_gltf: {} refers to accessor {}, but the document has {}", what, index, accessor_count));
     kept[std::size_t(index)] = true;
   });
   remap_instancing(out.model, {}, out.name, &kept);
@@ -316,8 +353,10 @@ void keep_unrebuilt_data(Output& out, const tinygltf::Model& source) {
     const std::string what = fmt::format("accessor {}", a);
     accessor.bufferView = copy_view(out, source, accessor.bufferView, view_map, what);
     if (accessor.sparse.isSparse) {
-      accessor.sparse.indices.bufferView = copy_view(out, source, accessor.sparse.indices.bufferView, view_map, what + " sparse indices");
-      accessor.sparse.values.bufferView = copy_view(out, source, accessor.sparse.values.bufferView, view_map, what + " sparse values");
+      accessor.sparse.indices.bufferView =
+          copy_view(out, source, accessor.sparse.indices.bufferView, view_map, what + " sparse indices");
+      accessor.sparse.values.bufferView =
+          copy_view(out, source, accessor.sparse.values.bufferView, view_map, what + " sparse values");
     }
     out.model.accessors.push_back(std::move(accessor));
     accessor_map[a] = int(out.model.accessors.size() - 1);
@@ -336,30 +375,35 @@ std::unordered_map<std::string, const Property*> properties_by_name(const Mesh& 
   std::unordered_map<std::string, const Property*> found;
   for (const Property& property : mesh.vertex_properties) {
     if (property.is_list || property.values.size() != mesh.vertex_count())
-      fail(name, fmt::format("write_gltf: vertex property '{}' does not hold one value per vertex ({} values, {} vertices)",
-                             property.name, property.values.size(), mesh.vertex_count()));
+      fail(name,
+           fmt::format("write_gltf: vertex property '{}' does not hold one value per vertex ({} values, {} vertices)",
+                       property.name, property.values.size(), mesh.vertex_count()));
     found.emplace(property.name, &property);
   }
   return found;
 }
 
 // The faces of each triangle primitive, from face property gltf_primitive.
-std::vector<std::vector<std::uint32_t>> faces_by_primitive(const Mesh& mesh, const GltfSource& source, const std::string& name) {
+std::vector<std::vector<std::uint32_t>> faces_by_primitive(const Mesh& mesh, const GltfSource& source,
+                                                           const std::string& name) {
   const Property* which = nullptr;
   for (const Property& property : mesh.face_properties)
     if (property.name == gltf::primitive_property) which = &property;
   if (!which)
-    fail(name, "write_gltf: the mesh was read from glTF but has no face property 'gltf_primitive', which says the glTF primitive of "
-               "each face");
+    fail(name,
+         "write_gltf: the mesh was read from glTF but has no face property 'gltf_primitive', which says the glTF "
+         "primitive of "
+         "each face");
   if (which->is_list || which->values.size() != mesh.face_count())
-    fail(name, fmt::format("write_gltf: face property 'gltf_primitive' has {} values, but the mesh has {} faces", which->values.size(),
-                           mesh.face_count()));
+    fail(name, fmt::format("write_gltf: face property 'gltf_primitive' has {} values, but the mesh has {} faces",
+                           which->values.size(), mesh.face_count()));
   std::vector<std::vector<std::uint32_t>> faces(source.primitives.size());
   for (std::size_t f = 0; f < which->values.size(); ++f) {
     const double k = which->values[f];
     if (!(k >= 0 && k < double(faces.size()) && k == std::floor(k)))
-      fail(name, fmt::format("write_gltf: face {} has gltf_primitive {}, but the glTF document has {} triangle primitives", f, k,
-                             faces.size()));
+      fail(name,
+           fmt::format("write_gltf: face {} has gltf_primitive {}, but the glTF document has {} triangle primitives", f,
+                       k, faces.size()));
     faces[std::size_t(k)].push_back(std::uint32_t(f));
   }
   return faces;
@@ -374,7 +418,8 @@ struct PrimitiveBuild {
 // The properties "KEY.x" ... holding the components of attribute KEY, or nothing when one is
 // missing (the attribute was removed from the mesh, so it is left out, as PLY does with removed
 // properties).
-std::optional<std::vector<const Property*>> property_columns(const PrimitiveBuild& build, const std::string& key, int type) {
+std::optional<std::vector<const Property*>> property_columns(const PrimitiveBuild& build, const std::string& key,
+                                                             int type) {
   std::vector<const Property*> columns;
   for (std::size_t c = 0; c < gltf::component_count(type); ++c) {
     const auto found = build.properties.find(key + gltf::component_suffix(type, c));
@@ -388,33 +433,40 @@ std::optional<std::vector<const Property*>> property_columns(const PrimitiveBuil
 // arrays when it has them (as FLOAT), everything else from vertex properties with the
 // original accessor's component type, type and normalized flag.
 std::optional<int> rebuild_attribute(Output& out, const PrimitiveBuild& build, const tinygltf::Accessor& original,
-                                     const std::string& key, const std::string& property_key, bool target, const std::string& what) {
+                                     const std::string& key, const std::string& property_key, bool target,
+                                     const std::string& what) {
   const Mesh& mesh = build.mesh;
   if (!target && key == "POSITION") return add_vec3_accessor(out, mesh.positions, build.vertices, true, what);
-  if (!target && key == "NORMAL" && mesh.has_per_vertex_normals()) return add_vec3_accessor(out, mesh.normals, build.vertices, false, what);
-  if (!target && key == "TEXCOORD_0" && !mesh.texcoords.empty()) return add_texcoord_accessor(out, mesh, build.vertices, what);
+  if (!target && key == "NORMAL" && mesh.has_per_vertex_normals())
+    return add_vec3_accessor(out, mesh.normals, build.vertices, false, what);
+  if (!target && key == "TEXCOORD_0" && !mesh.texcoords.empty())
+    return add_texcoord_accessor(out, mesh, build.vertices, what);
   const std::optional<std::vector<const Property*>> columns = property_columns(build, property_key, original.type);
   if (!columns) return std::nullopt;
   // Morph target POSITION accessors need min and max (3.7.2.2); others keep theirs if they had them.
   const bool min_max = (target && key == "POSITION") || !original.minValues.empty();
-  const AccessorSpec spec{original.componentType, original.type, original.normalized, min_max, TINYGLTF_TARGET_ARRAY_BUFFER};
+  const AccessorSpec spec{original.componentType, original.type, original.normalized, min_max,
+                          TINYGLTF_TARGET_ARRAY_BUFFER};
   return add_accessor(
-      out, build.vertices.size(), [&](std::size_t e, std::size_t c) { return (*columns)[c]->values[build.vertices[e]]; }, spec,
+      out, build.vertices.size(),
+      [&](std::size_t e, std::size_t c) { return (*columns)[c]->values[build.vertices[e]]; }, spec,
       what + " (vertex property " + property_key + gltf::component_suffix(original.type, 0) + "...)");
 }
 
-void rebuild_primitive(Output& out, const tinygltf::Model& source, const GltfSource::Primitive& ref, PrimitiveBuild& build,
-                       const std::vector<std::uint32_t>& corners) {
+void rebuild_primitive(Output& out, const tinygltf::Model& source, const GltfSource::Primitive& ref,
+                       PrimitiveBuild& build, const std::vector<std::uint32_t>& corners) {
   const tinygltf::Primitive& original = source.meshes[std::size_t(ref.mesh)].primitives[std::size_t(ref.primitive)];
   tinygltf::Primitive& primitive = out.model.meshes[std::size_t(ref.mesh)].primitives[std::size_t(ref.primitive)];
   const std::string where = fmt::format("mesh {} primitive {}", ref.mesh, ref.primitive);
   primitive.attributes.clear();
   for (const auto& [key, index] : original.attributes) {
-    const auto id = rebuild_attribute(out, build, source.accessors[std::size_t(index)], key, key, false, where + " " + key);
+    const auto id =
+        rebuild_attribute(out, build, source.accessors[std::size_t(index)], key, key, false, where + " " + key);
     if (id) primitive.attributes[key] = *id;
   }
   if (!primitive.attributes.count("NORMAL") && build.mesh.has_per_vertex_normals())
-    primitive.attributes["NORMAL"] = add_vec3_accessor(out, build.mesh.normals, build.vertices, false, where + " NORMAL");
+    primitive.attributes["NORMAL"] =
+        add_vec3_accessor(out, build.mesh.normals, build.vertices, false, where + " NORMAL");
   if (!primitive.attributes.count("TEXCOORD_0") && !build.mesh.texcoords.empty())
     primitive.attributes["TEXCOORD_0"] = add_texcoord_accessor(out, build.mesh, build.vertices, where + " TEXCOORD_0");
   for (std::size_t t = 0; t < original.targets.size(); ++t) {
@@ -430,7 +482,7 @@ void rebuild_primitive(Output& out, const tinygltf::Model& source, const GltfSou
   bool identity = original.indices < 0 && corners.size() == build.vertices.size();
   for (std::size_t c = 0; identity && c < corners.size(); ++c) identity = corners[c] == c;
   const int preferred = original.indices >= 0 ? source.accessors[std::size_t(original.indices)].componentType
-                                               : TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+                                              : TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
   primitive.indices = identity ? -1 : add_indices(out, corners, preferred, where + " indices");
   primitive.mode = TINYGLTF_MODE_TRIANGLES;  // strips and fans were read as triangle lists
 }
@@ -442,9 +494,11 @@ void rebuild_triangle_primitives(Output& out, const Mesh& mesh, const GltfSource
   for (std::size_t k = 0; k < faces.size(); ++k) {
     const GltfSource::Primitive& ref = source.primitives[k];
     if (faces[k].empty())
-      fail(out.name, fmt::format("write_gltf: no face belongs to glTF primitive {} (mesh {} primitive {}); a glTF primitive needs at "
-                                 "least one triangle",
-                                 k, ref.mesh, ref.primitive));
+      fail(out.name,
+           fmt::format(
+               "write_gltf: no face belongs to glTF primitive {} (mesh {} primitive {}); a glTF primitive needs at "
+               "least one triangle",
+               k, ref.mesh, ref.primitive));
     std::vector<std::uint32_t> corners;
     for (const std::uint32_t f : faces[k]) append_fan(mesh, f, corners);
     // The primitive's vertices, ascending: marked, then collected over the range the corners
@@ -517,15 +571,18 @@ std::string base64(const unsigned char* data, std::size_t size) {
 std::string uri_of(const std::string& file_name) {
   std::string uri;
   for (const unsigned char c : file_name) {
-    if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~') uri += char(c);
-    else uri += fmt::format("%{:02X}", c);
+    if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~')
+      uri += char(c);
+    else
+      uri += fmt::format("%{:02X}", c);
   }
   return uri;
 }
 
 // Images read from a data: URI hold their encoded bytes (gltf_read.cpp): back into a data: URI.
 // Images with a uri keep it (return false); images in a bufferView never reach this callback.
-bool write_image_uri(const std::string*, const std::string*, const tinygltf::Image* image, bool, std::string* uri, void*) {
+bool write_image_uri(const std::string*, const std::string*, const tinygltf::Image* image, bool, std::string* uri,
+                     void*) {
   if (!image->uri.empty() || image->image.empty()) return false;
   const std::string mime = image->mimeType.empty() ? "application/octet-stream" : image->mimeType;
   *uri = "data:" + mime + ";base64," + base64(image->image.data(), image->image.size());
@@ -555,7 +612,8 @@ void put_u32(Writer& writer, std::uint32_t value) { writer.write_bytes(&value, 4
 
 // 4.4: header (magic, version 2, total length), JSON chunk padded with spaces, BIN chunk padded
 // with zeros; both chunk lengths multiples of 4.
-void write_glb(Writer& writer, const std::string& json, const std::vector<unsigned char>& binary, const std::string& name) {
+void write_glb(Writer& writer, const std::string& json, const std::vector<unsigned char>& binary,
+               const std::string& name) {
   const std::uint64_t json_length = (json.size() + 3) / 4 * 4, bin_length = (binary.size() + 3) / 4 * 4;
   const std::uint64_t total = 12 + 8 + json_length + (binary.empty() ? 0 : 8 + bin_length);
   if (total > std::numeric_limits<std::uint32_t>::max())

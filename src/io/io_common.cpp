@@ -109,33 +109,28 @@ void write_items(Writer& out, std::size_t count, const std::function<void(Writer
   };
   std::size_t next = 0, issued = 0;
   tbb::parallel_pipeline(
-      tokens,
-      tbb::make_filter<void, Chunk>(tbb::filter_mode::serial_in_order,
-                                    [&](tbb::flow_control& control) {
-                                      if (next == count) {
-                                        control.stop();
-                                        return Chunk{};
-                                      }
-                                      const Chunk chunk{next, std::min(count, next + chunk_items), issued++ % tokens};
-                                      next = chunk.end;
-                                      return chunk;
-                                    }) &
-          tbb::make_filter<Chunk, Chunk>(tbb::filter_mode::parallel,
-                                         [&](Chunk chunk) {
-                                           Writer& text = buffers[chunk.buffer];
-                                           text.clear();
-                                           for (std::size_t i = chunk.first; i < chunk.end; ++i) item(text, i);
-                                           return chunk;
-                                         }) &
-          tbb::make_filter<Chunk, void>(tbb::filter_mode::serial_in_order,
-                                        [&](const Chunk& chunk) { out.write(buffers[chunk.buffer].text()); }));
+      tokens, tbb::make_filter<void, Chunk>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& control) {
+                if (next == count) {
+                  control.stop();
+                  return Chunk{};
+                }
+                const Chunk chunk{next, std::min(count, next + chunk_items), issued++ % tokens};
+                next = chunk.end;
+                return chunk;
+              }) & tbb::make_filter<Chunk, Chunk>(tbb::filter_mode::parallel, [&](Chunk chunk) {
+                Writer& text = buffers[chunk.buffer];
+                text.clear();
+                for (std::size_t i = chunk.first; i < chunk.end; ++i) item(text, i);
+                return chunk;
+              }) & tbb::make_filter<Chunk, void>(tbb::filter_mode::serial_in_order, [&](const Chunk& chunk) {
+                out.write(buffers[chunk.buffer].text());
+              }));
 }
 
 void write_atomically(const std::filesystem::path& path, const std::function<void(Writer&)>& emit) {
   const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
   std::random_device random;
-  const std::filesystem::path temporary =
-      folder / fmt::format(".{}.tmp-{:08x}", path.filename().string(), random());
+  const std::filesystem::path temporary = folder / fmt::format(".{}.tmp-{:08x}", path.filename().string(), random());
   std::FILE* file = std::fopen(temporary.c_str(), "wb");
   if (!file) fail(path.string(), fmt::format("cannot write: {}", std::strerror(errno)));
   bool ok = false;

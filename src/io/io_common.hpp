@@ -59,7 +59,9 @@ class Writer {
     buffer_.append(text);
     if (buffer_.size() >= capacity) flush();
   }
-  void write_bytes(const void* data, std::size_t size) { write(std::string_view(static_cast<const char*>(data), size)); }
+  void write_bytes(const void* data, std::size_t size) {
+    write(std::string_view(static_cast<const char*>(data), size));
+  }
   template <typename... Args>
   void print(fmt::format_string<Args...> format, Args&&... args) {
     fmt::format_to(std::back_inserter(buffer_), format, std::forward<Args>(args)...);

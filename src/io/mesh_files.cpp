@@ -16,7 +16,8 @@ FileFormat format_from_path(const std::filesystem::path& path) {
   if (extension == ".off") return FileFormat::Off;
   if (extension == ".glb") return FileFormat::Glb;
   if (extension == ".gltf") return FileFormat::Gltf;
-  throw Error(fmt::format("{}: unknown mesh format '{}' (expected .obj, .ply, .stl, .off, .glb or .gltf)", path.string(), extension));
+  throw Error(fmt::format("{}: unknown mesh format '{}' (expected .obj, .ply, .stl, .off, .glb or .gltf)",
+                          path.string(), extension));
 }
 
 Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
@@ -42,7 +43,8 @@ Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
 void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options) {
   const FileFormat format = format_from_path(path);
   // glTF may write two files (.gltf and its .bin), each atomically: it calls write_atomically itself.
-  if (format == FileFormat::Glb || format == FileFormat::Gltf) return io::write_gltf(path, mesh, options, format == FileFormat::Glb);
+  if (format == FileFormat::Glb || format == FileFormat::Gltf)
+    return io::write_gltf(path, mesh, options, format == FileFormat::Glb);
   io::write_atomically(path, [&](io::Writer& out) {
     switch (format) {
       case FileFormat::Obj: io::write_obj(out, mesh, path); break;

@@ -451,7 +451,8 @@ class ObjReader : ObjSyntax {
     }
     if (corners_.size() < 3)
       fail(fmt::format("face {} has {} corners; a face needs at least 3", face_count_, corners_.size()));
-    if (mesh_.indices.size() + corners_.size() >= max_elements) fail("too many face corners (normalkit indexes with 32 bits)");
+    if (mesh_.indices.size() + corners_.size() >= max_elements)
+      fail("too many face corners (normalkit indexes with 32 bits)");
     add_face(face_form);
   }
 
@@ -573,7 +574,8 @@ class ObjReader : ObjSyntax {
       if (!ok || at != end) fail(fmt::format("{} is not a vertex reference of {}", quoted(token), keyword));
       kept += fmt::format(" {}", resolve(position, mesh_.positions.size(), position_kind, element, number, corner) + 1);
       if (has_texcoord)
-        kept += fmt::format("/{}", resolve(texcoord, mesh_.texcoords.size(), texcoord_kind, element, number, corner) + 1);
+        kept +=
+            fmt::format("/{}", resolve(texcoord, mesh_.texcoords.size(), texcoord_kind, element, number, corner) + 1);
     }
     if (corner == 0) fail(fmt::format("{} needs at least one vertex", keyword));
     mesh_.obj_extra_statements.push_back(std::move(kept));
@@ -606,7 +608,8 @@ class ObjReader : ObjSyntax {
       mesh_.group_is_object.clear();
     if (has_colours_) {
       mesh_.vertex_properties.push_back({"red", ScalarType::Float32, false, ScalarType::UInt8, std::move(red_), {}});
-      mesh_.vertex_properties.push_back({"green", ScalarType::Float32, false, ScalarType::UInt8, std::move(green_), {}});
+      mesh_.vertex_properties.push_back(
+          {"green", ScalarType::Float32, false, ScalarType::UInt8, std::move(green_), {}});
       mesh_.vertex_properties.push_back({"blue", ScalarType::Float32, false, ScalarType::UInt8, std::move(blue_), {}});
     }
   }
@@ -686,7 +689,9 @@ ObjStatement classify(std::string_view line, std::string_view& rest) {
     switch (keyword[0]) {
       case 'v': return ObjStatement::position;
       case 'f': return ObjStatement::face;
-      case 'g': case 'o': case 's': return ObjStatement::state;
+      case 'g':
+      case 'o':
+      case 's': return ObjStatement::state;
       default: return ObjStatement::other;
     }
   }
@@ -704,8 +709,8 @@ struct ObjChunk {
   struct Counts {
     std::size_t positions = 0, texcoords = 0, normals = 0, faces = 0, corners = 0;
   } counts, before;
-  unsigned forms = 0;      // bit 1 << form for the first corner of each face
-  bool supported = true;   // only statements the parallel path handles
+  unsigned forms = 0;     // bit 1 << form for the first corner of each face
+  bool supported = true;  // only statements the parallel path handles
   bool any_statement = false;
   std::vector<std::pair<std::size_t, std::string_view>> statements;  // for ObjReader::assemble
 };
@@ -731,8 +736,10 @@ void count_chunk(ObjChunk& chunk) {
     const std::size_t slash = first.find('/');
     unsigned form = position_only;
     if (slash != std::string_view::npos) {
-      if (first.substr(slash + 1, 1) == "/") form = with_normal;
-      else form = first.find('/', slash + 1) == std::string_view::npos ? with_texcoord : with_texcoord | with_normal;
+      if (first.substr(slash + 1, 1) == "/")
+        form = with_normal;
+      else
+        form = first.find('/', slash + 1) == std::string_view::npos ? with_texcoord : with_texcoord | with_normal;
     }
     chunk.forms |= 1u << form;
     // Corners: the first, then every start of a blank-separated token before a comment.
@@ -868,7 +875,8 @@ std::optional<Mesh> read_in_chunks(std::string_view bytes, const std::string& na
   });
   if (failed) return std::nullopt;
   std::vector<std::pair<std::size_t, std::string_view>> statements;
-  for (const ObjChunk& chunk : chunks) statements.insert(statements.end(), chunk.statements.begin(), chunk.statements.end());
+  for (const ObjChunk& chunk : chunks)
+    statements.insert(statements.end(), chunk.statements.begin(), chunk.statements.end());
   try {
     return ObjReader(bytes, name).assemble(std::move(mesh), statements);
   } catch (const Error&) {
@@ -1025,8 +1033,10 @@ void write_face_organisation(io::Writer& out, const Mesh& mesh, std::size_t face
   }
   const auto& smoothing = mesh.face_smoothing_groups;
   if (!smoothing.empty() && (face == 0 || smoothing[face] != smoothing[face - 1])) {
-    if (smoothing[face] == 0) out.write("s off\n");
-    else out.print("s {}\n", smoothing[face]);
+    if (smoothing[face] == 0)
+      out.write("s off\n");
+    else
+      out.print("s {}\n", smoothing[face]);
   }
 }
 

@@ -94,7 +94,8 @@ class ColourColumns {
   static void add(std::vector<Property>& properties, const char* name, ScalarType type, std::vector<double>& values,
                   std::size_t count, double fill) {
     values.resize(count, no_value);
-    std::replace_if(values.begin(), values.end(), [](double v) { return std::isnan(v); }, fill);
+    std::replace_if(
+        values.begin(), values.end(), [](double v) { return std::isnan(v); }, fill);
     properties.push_back({name, type, false, ScalarType::UInt8, std::move(values), {}});
   }
 
@@ -183,12 +184,14 @@ class OffReader {
     if (layout_.four_dimensional) fail("4OFF (four-dimensional vertices) is not supported");
     if (layout_.dimension_line) {
       const std::uint64_t dimension = header_number("dimension");
-      if (dimension != 3) fail(fmt::format("nOFF with dimension {} is not supported; normalkit reads 3D vertices", dimension));
+      if (dimension != 3)
+        fail(fmt::format("nOFF with dimension {} is not supported; normalkit reads 3D vertices", dimension));
     }
     const std::uint64_t vertices = header_number("vertex count");
     const std::uint64_t faces = header_number("face count");
     if (next_token_ < tokens_.size()) header_number("edge count");  // read, checked, not used
-    if (next_token_ < tokens_.size()) fail(fmt::format("unexpected {} after the element counts", quoted(tokens_[next_token_])));
+    if (next_token_ < tokens_.size())
+      fail(fmt::format("unexpected {} after the element counts", quoted(tokens_[next_token_])));
     check_counts(vertices, faces);
   }
 
@@ -299,7 +302,8 @@ class OffReader {
   std::uint32_t vertex_index(std::size_t face, std::size_t corner) const {
     const std::string_view token = tokens_[1 + corner];
     std::uint64_t index = 0;
-    if (!parse_count(token, index)) fail(fmt::format("face {}, corner {}: {} is not a vertex index", face, corner, quoted(token)));
+    if (!parse_count(token, index))
+      fail(fmt::format("face {}, corner {}: {} is not a vertex index", face, corner, quoted(token)));
     if (index >= vertex_count_)
       fail(fmt::format("face {}, corner {}: vertex index {} is out of range: there are {} vertices", face, corner,
                        index, vertex_count_));
@@ -315,12 +319,14 @@ class OffReader {
         fail(fmt::format("face {}: the corner count {} is not a non-negative integer", face, quoted(tokens_[0])));
       if (corners < 3) fail(fmt::format("face {} has {} corners; a face needs at least 3", face, corners));
       if (corners > tokens_.size() - 1)
-        fail(fmt::format("face {} declares {} corners but lists {} numbers after the count", face, corners, tokens_.size() - 1));
+        fail(fmt::format("face {} declares {} corners but lists {} numbers after the count", face, corners,
+                         tokens_.size() - 1));
       const std::size_t corner_count = std::size_t(corners);
       const std::size_t first_corner = mesh_.indices.size();
       for (std::size_t corner = 0; corner < corner_count; ++corner) mesh_.indices.push_back(vertex_index(face, corner));
       if (corner_count != 3 && mesh_.face_offsets.empty()) {
-        for (std::size_t earlier = 0; earlier <= face; ++earlier) mesh_.face_offsets.push_back(std::uint32_t(3 * earlier));
+        for (std::size_t earlier = 0; earlier <= face; ++earlier)
+          mesh_.face_offsets.push_back(std::uint32_t(3 * earlier));
       }
       if (!mesh_.face_offsets.empty()) mesh_.face_offsets.push_back(std::uint32_t(first_corner + corner_count));
       read_face_colour(face, 1 + corner_count);
@@ -338,8 +344,9 @@ class OffReader {
       return;
     }
     if (count != 3 && count != 4)
-      fail(fmt::format("face {} has {} numbers after its corners; a face colour is 1 (colormap index), 3 or 4 (r g b [a])",
-                       face, count));
+      fail(fmt::format(
+          "face {} has {} numbers after its corners; a face colour is 1 (colormap index), 3 or 4 (r g b [a])", face,
+          count));
     float values[4];
     for (std::size_t i = 0; i < count; ++i) values[i] = number(tokens_[first + i]);
     face_colours_.add_rgba(face, &tokens_[first], count, values);
@@ -356,7 +363,8 @@ class OffReader {
     std::vector<OffChunk> chunks;
     for (const std::string_view piece : io::cut_at_lines(data, chunk_count)) chunks.emplace_back().bytes = piece;
     if (chunks.empty()) chunks.push_back({});  // no data lines: still one chunk, to count the faces (none)
-    tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) { chunks[k].data_lines = count_data_lines(chunks[k].bytes); });
+    tbb::parallel_for(std::size_t(0), chunks.size(),
+                      [&](std::size_t k) { chunks[k].data_lines = count_data_lines(chunks[k].bytes); });
     std::size_t lines = 0;
     for (OffChunk& chunk : chunks) chunk.first_line = lines, lines += chunk.data_lines;
     if (lines != vertex_count_ + face_count_) return false;
@@ -387,7 +395,7 @@ class OffReader {
     std::size_t data_lines = 0, first_line = 0;  // lines holding data: in it, and before it
     std::size_t corners = 0, first_corner = 0;   // of its face lines
     bool ok = true;
-    std::vector<std::string_view> comments;      // comment-only lines before the first data line
+    std::vector<std::string_view> comments;  // comment-only lines before the first data line
   };
 
   // Calls visit(line without its comment) for every line of `bytes` that holds data.
@@ -414,8 +422,10 @@ class OffReader {
       std::size_t at = 0;
       while (is_blank(text[at])) ++at;
       const std::size_t end = std::min(text.find_first_of(" \t\r\v\f", at), text.size());
-      if (!parse_count(text.substr(at, end - at), corners) || corners < 3 || corners > text.size()) chunk.ok = false;
-      else chunk.corners += std::size_t(corners);
+      if (!parse_count(text.substr(at, end - at), corners) || corners < 3 || corners > text.size())
+        chunk.ok = false;
+      else
+        chunk.corners += std::size_t(corners);
     });
   }
 
@@ -434,7 +444,8 @@ class OffReader {
       tokens.clear();
       split_into(full.substr(0, hash), tokens);
       if (tokens.empty()) {
-        if (hash != std::string_view::npos && !data_seen && chunk.first_line == 0) chunk.comments.push_back(full.substr(hash + 1));
+        if (hash != std::string_view::npos && !data_seen && chunk.first_line == 0)
+          chunk.comments.push_back(full.substr(hash + 1));
         return;
       }
       data_seen = true;
@@ -585,7 +596,8 @@ void write_off(Writer& file, const Mesh& mesh) {
   check_writable(mesh);
   const std::size_t vertex_count = mesh.vertex_count();
   const MeshView view = mesh.view();
-  const bool texcoords = mesh.texcoord_indices.empty() && !mesh.texcoords.empty() && mesh.texcoords.size() == vertex_count;
+  const bool texcoords =
+      mesh.texcoord_indices.empty() && !mesh.texcoords.empty() && mesh.texcoords.size() == vertex_count;
   const bool normals = mesh.has_per_vertex_normals();
   const Colours vertex_colours = find_colours(mesh.vertex_properties, vertex_count);
   const Colours face_colours = find_colours(mesh.face_properties, view.face_count());

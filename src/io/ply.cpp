@@ -74,17 +74,13 @@ std::string_view type_name(ScalarType type) {
 std::size_t size_of(ScalarType type) {
   switch (type) {
     case ScalarType::Int8:
-    case ScalarType::UInt8:
-      return 1;
+    case ScalarType::UInt8: return 1;
     case ScalarType::Int16:
-    case ScalarType::UInt16:
-      return 2;
+    case ScalarType::UInt16: return 2;
     case ScalarType::Int32:
     case ScalarType::UInt32:
-    case ScalarType::Float32:
-      return 4;
-    case ScalarType::Float64:
-      return 8;
+    case ScalarType::Float32: return 4;
+    case ScalarType::Float64: return 8;
   }
   return 0;
 }
@@ -93,32 +89,21 @@ bool is_integer(ScalarType type) { return type != ScalarType::Float32 && type !=
 
 double lowest_of(ScalarType type) {
   switch (type) {
-    case ScalarType::Int8:
-      return -128;
-    case ScalarType::Int16:
-      return -32768;
-    case ScalarType::Int32:
-      return -2147483648.0;
-    default:
-      return 0;
+    case ScalarType::Int8: return -128;
+    case ScalarType::Int16: return -32768;
+    case ScalarType::Int32: return -2147483648.0;
+    default: return 0;
   }
 }
 double highest_of(ScalarType type) {
   switch (type) {
-    case ScalarType::Int8:
-      return 127;
-    case ScalarType::UInt8:
-      return 255;
-    case ScalarType::Int16:
-      return 32767;
-    case ScalarType::UInt16:
-      return 65535;
-    case ScalarType::Int32:
-      return 2147483647.0;
-    case ScalarType::UInt32:
-      return 4294967295.0;
-    default:
-      return std::numeric_limits<double>::max();
+    case ScalarType::Int8: return 127;
+    case ScalarType::UInt8: return 255;
+    case ScalarType::Int16: return 32767;
+    case ScalarType::UInt16: return 65535;
+    case ScalarType::Int32: return 2147483647.0;
+    case ScalarType::UInt32: return 4294967295.0;
+    default: return std::numeric_limits<double>::max();
   }
 }
 
@@ -177,22 +162,14 @@ void store(char* to, T value, bool swap) {
 // Every PLY scalar type converts to double exactly.
 double load_as_double(const char* from, ScalarType type, bool swap) {
   switch (type) {
-    case ScalarType::Int8:
-      return load<std::int8_t>(from, swap);
-    case ScalarType::UInt8:
-      return load<std::uint8_t>(from, swap);
-    case ScalarType::Int16:
-      return load<std::int16_t>(from, swap);
-    case ScalarType::UInt16:
-      return load<std::uint16_t>(from, swap);
-    case ScalarType::Int32:
-      return load<std::int32_t>(from, swap);
-    case ScalarType::UInt32:
-      return load<std::uint32_t>(from, swap);
-    case ScalarType::Float32:
-      return load<float>(from, swap);
-    case ScalarType::Float64:
-      return load<double>(from, swap);
+    case ScalarType::Int8: return load<std::int8_t>(from, swap);
+    case ScalarType::UInt8: return load<std::uint8_t>(from, swap);
+    case ScalarType::Int16: return load<std::int16_t>(from, swap);
+    case ScalarType::UInt16: return load<std::uint16_t>(from, swap);
+    case ScalarType::Int32: return load<std::int32_t>(from, swap);
+    case ScalarType::UInt32: return load<std::uint32_t>(from, swap);
+    case ScalarType::Float32: return load<float>(from, swap);
+    case ScalarType::Float64: return load<double>(from, swap);
   }
   return 0;
 }
@@ -200,30 +177,14 @@ double load_as_double(const char* from, ScalarType type, bool swap) {
 // `value` must fit `type` (checked by the writer's validation pass).
 void store_from_double(char* to, double value, ScalarType type, bool swap) {
   switch (type) {
-    case ScalarType::Int8:
-      store(to, static_cast<std::int8_t>(value), swap);
-      return;
-    case ScalarType::UInt8:
-      store(to, static_cast<std::uint8_t>(value), swap);
-      return;
-    case ScalarType::Int16:
-      store(to, static_cast<std::int16_t>(value), swap);
-      return;
-    case ScalarType::UInt16:
-      store(to, static_cast<std::uint16_t>(value), swap);
-      return;
-    case ScalarType::Int32:
-      store(to, static_cast<std::int32_t>(value), swap);
-      return;
-    case ScalarType::UInt32:
-      store(to, static_cast<std::uint32_t>(value), swap);
-      return;
-    case ScalarType::Float32:
-      store(to, static_cast<float>(value), swap);
-      return;
-    case ScalarType::Float64:
-      store(to, value, swap);
-      return;
+    case ScalarType::Int8: store(to, static_cast<std::int8_t>(value), swap); return;
+    case ScalarType::UInt8: store(to, static_cast<std::uint8_t>(value), swap); return;
+    case ScalarType::Int16: store(to, static_cast<std::int16_t>(value), swap); return;
+    case ScalarType::UInt16: store(to, static_cast<std::uint16_t>(value), swap); return;
+    case ScalarType::Int32: store(to, static_cast<std::int32_t>(value), swap); return;
+    case ScalarType::UInt32: store(to, static_cast<std::uint32_t>(value), swap); return;
+    case ScalarType::Float32: store(to, static_cast<float>(value), swap); return;
+    case ScalarType::Float64: store(to, value, swap); return;
   }
 }
 
@@ -231,12 +192,9 @@ enum class Encoding { Ascii, BinaryLittleEndian, BinaryBigEndian };
 
 std::string_view encoding_name(Encoding encoding) {
   switch (encoding) {
-    case Encoding::Ascii:
-      return "ascii";
-    case Encoding::BinaryLittleEndian:
-      return "binary_little_endian";
-    case Encoding::BinaryBigEndian:
-      return "binary_big_endian";
+    case Encoding::Ascii: return "ascii";
+    case Encoding::BinaryLittleEndian: return "binary_little_endian";
+    case Encoding::BinaryBigEndian: return "binary_big_endian";
   }
   return "?";
 }
@@ -845,8 +803,7 @@ void read_element_values(Source& source, ElementFill& fill, Mesh& mesh, std::uin
           require_finite(value, property.name.c_str(), i, source);
           mesh.texcoords[i].y = value;
           break;
-        default:
-          break;
+        default: break;
       }
     }
   }
@@ -862,30 +819,14 @@ template <typename Put>
 void copy_column_of_type(ScalarType type, const char* base, std::size_t stride, std::size_t count, bool swap,
                          Put&& put) {
   switch (type) {
-    case ScalarType::Int8:
-      copy_column<std::int8_t>(base, stride, count, swap, put);
-      return;
-    case ScalarType::UInt8:
-      copy_column<std::uint8_t>(base, stride, count, swap, put);
-      return;
-    case ScalarType::Int16:
-      copy_column<std::int16_t>(base, stride, count, swap, put);
-      return;
-    case ScalarType::UInt16:
-      copy_column<std::uint16_t>(base, stride, count, swap, put);
-      return;
-    case ScalarType::Int32:
-      copy_column<std::int32_t>(base, stride, count, swap, put);
-      return;
-    case ScalarType::UInt32:
-      copy_column<std::uint32_t>(base, stride, count, swap, put);
-      return;
-    case ScalarType::Float32:
-      copy_column<float>(base, stride, count, swap, put);
-      return;
-    case ScalarType::Float64:
-      copy_column<double>(base, stride, count, swap, put);
-      return;
+    case ScalarType::Int8: copy_column<std::int8_t>(base, stride, count, swap, put); return;
+    case ScalarType::UInt8: copy_column<std::uint8_t>(base, stride, count, swap, put); return;
+    case ScalarType::Int16: copy_column<std::int16_t>(base, stride, count, swap, put); return;
+    case ScalarType::UInt16: copy_column<std::uint16_t>(base, stride, count, swap, put); return;
+    case ScalarType::Int32: copy_column<std::int32_t>(base, stride, count, swap, put); return;
+    case ScalarType::UInt32: copy_column<std::uint32_t>(base, stride, count, swap, put); return;
+    case ScalarType::Float32: copy_column<float>(base, stride, count, swap, put); return;
+    case ScalarType::Float64: copy_column<double>(base, stride, count, swap, put); return;
   }
 }
 
@@ -956,8 +897,7 @@ bool read_fixed_element(BinarySource& source, ElementFill& fill, Mesh& mesh) {
                             [&](std::size_t i, auto value) { values[i] = static_cast<double>(value); });
         break;
       }
-      case Target::Indices:
-        break;
+      case Target::Indices: break;
     }
   }
   if (fill.kind == ElementFill::Kind::Vertex) {
@@ -1049,9 +989,7 @@ ElementFill make_fill(const ElementDeclaration& element, Mesh& mesh) {
 void finish_element(ElementFill& fill, Mesh& mesh, std::vector<std::uint32_t>& face_offsets) {
   const ElementDeclaration& element = *fill.declaration;
   switch (fill.kind) {
-    case ElementFill::Kind::Vertex:
-      mesh.vertex_properties = std::move(fill.columns);
-      break;
+    case ElementFill::Kind::Vertex: mesh.vertex_properties = std::move(fill.columns); break;
     case ElementFill::Kind::Face: {
       mesh.face_properties = std::move(fill.columns);
       // Offsets are kept only when some face is not a triangle.
@@ -1439,14 +1377,10 @@ struct OutputElement {
 
 Encoding output_encoding(const Mesh& mesh, const WriteOptions& options) {
   switch (options.ply_encoding) {
-    case PlyEncoding::Ascii:
-      return Encoding::Ascii;
-    case PlyEncoding::BinaryLittleEndian:
-      return Encoding::BinaryLittleEndian;
-    case PlyEncoding::BinaryBigEndian:
-      return Encoding::BinaryBigEndian;
-    case PlyEncoding::SameAsInput:
-      break;
+    case PlyEncoding::Ascii: return Encoding::Ascii;
+    case PlyEncoding::BinaryLittleEndian: return Encoding::BinaryLittleEndian;
+    case PlyEncoding::BinaryBigEndian: return Encoding::BinaryBigEndian;
+    case PlyEncoding::SameAsInput: break;
   }
   if (mesh.source_encoding == "ascii") return Encoding::Ascii;
   if (mesh.source_encoding == "binary_big_endian") return Encoding::BinaryBigEndian;
@@ -1487,26 +1421,16 @@ void write_header(io::Writer& out, const Mesh& mesh, Encoding encoding, const st
 
 double scalar_value(const Mesh& mesh, const OutputColumn& column, std::size_t i) {
   switch (column.source) {
-    case Source::PositionX:
-      return mesh.positions[i].x;
-    case Source::PositionY:
-      return mesh.positions[i].y;
-    case Source::PositionZ:
-      return mesh.positions[i].z;
-    case Source::NormalX:
-      return mesh.normals[i].x;
-    case Source::NormalY:
-      return mesh.normals[i].y;
-    case Source::NormalZ:
-      return mesh.normals[i].z;
-    case Source::TexcoordU:
-      return mesh.texcoords[i].x;
-    case Source::TexcoordV:
-      return mesh.texcoords[i].y;
-    case Source::Values:
-      return column.property->values[i];
-    case Source::Indices:
-      break;
+    case Source::PositionX: return mesh.positions[i].x;
+    case Source::PositionY: return mesh.positions[i].y;
+    case Source::PositionZ: return mesh.positions[i].z;
+    case Source::NormalX: return mesh.normals[i].x;
+    case Source::NormalY: return mesh.normals[i].y;
+    case Source::NormalZ: return mesh.normals[i].z;
+    case Source::TexcoordU: return mesh.texcoords[i].x;
+    case Source::TexcoordV: return mesh.texcoords[i].y;
+    case Source::Values: return column.property->values[i];
+    case Source::Indices: break;
   }
   return 0;
 }

@@ -5,11 +5,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "cli_run.hpp"
 #include "normalkit/generate.hpp"
 #include "normalkit/io.hpp"
 #include "normalkit/normals.hpp"
 #include "normalkit/split.hpp"
-#include "cli_run.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -31,13 +31,15 @@ TEST_F(Cli, NormalsOfAnIcosphereMatchTheLibraryForEveryWeighting) {
   const nk::Mesh sphere = nk::icosphere(3);
   nk::write_mesh(path("sphere.ply"), sphere);
   for (const char* weighting : {"uniform", "angle", "area", "max", "inv-edge", "inv-sqrt-edge", "area-angle"}) {
-    const CliRun run = run_cli("normals " + path("sphere.ply") + " -o " + path("out.ply") + " --weighting " + weighting);
+    const CliRun run =
+        run_cli("normals " + path("sphere.ply") + " -o " + path("out.ply") + " --weighting " + weighting);
     ASSERT_EQ(run.exit_code, 0) << run.out;
     EXPECT_THAT(run.out, HasSubstr(std::string(weighting) + "-weighted normals"));
     const nk::Mesh result = nk::read_mesh(path("out.ply"));
     const auto expected = nk::vertex_normals(sphere.view(), {.weighting = nk::parse_weighting(weighting)});
     ASSERT_EQ(result.normals.size(), expected.size());
-    for (std::size_t v = 0; v < expected.size(); ++v) ASSERT_EQ(result.normals[v], expected[v]) << weighting << " " << v;
+    for (std::size_t v = 0; v < expected.size(); ++v)
+      ASSERT_EQ(result.normals[v], expected[v]) << weighting << " " << v;
   }
 }
 

@@ -7,10 +7,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "cli_run.hpp"
 #include "normalkit/corners.hpp"
 #include "normalkit/io.hpp"
 #include "normalkit/split.hpp"
-#include "cli_run.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -169,7 +169,8 @@ TEST_F(SharpCli, BadSharpEdgeFilesExit2NamingFileAndLine) {
 
 TEST_F(SharpCli, WeightedNormalWritesBlendersNormals) {
   write_text(path("cube.obj"), std::string(cube_vertices) + cube_triangles);
-  const CliRun run = normals("cube.obj", "out.ply", "--weighted-normal mode=face-area,weight=50,threshold=0.01,keep-sharp --crease 30");
+  const CliRun run = normals("cube.obj", "out.ply",
+                             "--weighted-normal mode=face-area,weight=50,threshold=0.01,keep-sharp --crease 30");
   ASSERT_EQ(run.exit_code, 0) << run.out;
   EXPECT_THAT(run.out, HasSubstr("weighted normals (face-area, weight 50, threshold 0.01, keep sharp)"));
   const nk::Mesh cube = nk::read_mesh(path("cube.obj"));

@@ -197,7 +197,8 @@ Mesh open_cone_fan() {
 // Distinct (vertex, normal) pairs: the vertices a split by normals would make.
 std::size_t distinct(const Mesh& mesh, const std::vector<Vec3>& normals) {
   std::set<std::tuple<std::uint32_t, float, float, float>> seen;
-  for (std::size_t c = 0; c < normals.size(); ++c) seen.insert({mesh.indices[c], normals[c].x, normals[c].y, normals[c].z});
+  for (std::size_t c = 0; c < normals.size(); ++c)
+    seen.insert({mesh.indices[c], normals[c].x, normals[c].y, normals[c].z});
   return seen.size();
 }
 
@@ -232,7 +233,8 @@ TEST(CornerNormals, CubeAtLargeCreaseIsBitwiseVertexNormals) {
       const nk::CornerDiagnostics d = nk::corner_normals(cube.view(), out, crease(100, w));
       EXPECT_EQ(d.fans, 8u);
       EXPECT_EQ(d.edges.sharp, 0u);
-      for (std::size_t c = 0; c < out.size(); ++c) EXPECT_EQ(out[c], vertex[cube.indices[c]]) << ref::weighting_label(w);
+      for (std::size_t c = 0; c < out.size(); ++c)
+        EXPECT_EQ(out[c], vertex[cube.indices[c]]) << ref::weighting_label(w);
       EXPECT_EQ(distinct(cube, out), 8u);
     }
   }
@@ -253,13 +255,13 @@ TEST(CornerNormals, CreaseThresholdOnExactSteps) {
     float degrees;
     std::size_t cube_sharp, prism_sharp;
   };
-  const Case cases[] = {{0, 12, 15},   {44, 12, 15},  {44.999f, 12, 15}, {45, 12, 13},  {45.001f, 12, 13},
-                        {46, 12, 13},  {89.999f, 12, 13}, {90, 0, 0}, {90.001f, 0, 0}, {180, 0, 0}};
+  const Case cases[] = {{0, 12, 15},  {44, 12, 15},      {44.999f, 12, 15}, {45, 12, 13},    {45.001f, 12, 13},
+                        {46, 12, 13}, {89.999f, 12, 13}, {90, 0, 0},        {90.001f, 0, 0}, {180, 0, 0}};
   for (const Case& k : cases) {
-    for (const Mesh& cube : {ref::cube_quads(), ref::cube_triangles(split)})
-    {
+    for (const Mesh& cube : {ref::cube_quads(), ref::cube_triangles(split)}) {
       std::vector<std::uint32_t> fans(cube.indices.size());
-      EXPECT_EQ(nk::corner_fans(cube.view(), fans, crease(k.degrees)).edges.sharp, k.cube_sharp) << "cube at " << k.degrees;
+      EXPECT_EQ(nk::corner_fans(cube.view(), fans, crease(k.degrees)).edges.sharp, k.cube_sharp)
+          << "cube at " << k.degrees;
     }
     for (int triangulation : {0, 1, 2}) {
       const Mesh prism = chamfered_box(triangulation).mesh;
@@ -288,8 +290,10 @@ TEST(CornerNormals, TriangulationDoesNotChangeTheResult) {
       for (std::size_t f = 0; f < view.face_count(); ++f)
         for (std::size_t c = view.face_begin(f); c < view.face_end(f); ++c) {
           const auto key = std::make_pair(view.indices[c], prism.polygon_of_face[f]);
-          if (triangulation == 0) first[key] = out[c];
-          else EXPECT_LT(nk::test::angle_degrees(out[c], first.at(key)), 1e-4) << degrees << " corner " << c;
+          if (triangulation == 0)
+            first[key] = out[c];
+          else
+            EXPECT_LT(nk::test::angle_degrees(out[c], first.at(key)), 1e-4) << degrees << " corner " << c;
         }
     }
   }
@@ -326,7 +330,8 @@ TEST(CornerNormals, FansAreTransitive) {
   const Mesh m = open_cone_fan();
   const std::vector<D3> faces = ref::face_normals(m.view());
   double neighbour = 0;
-  for (std::size_t f = 0; f + 1 < faces.size(); ++f) neighbour = std::max(neighbour, ref::angle_deg(faces[f], faces[f + 1]));
+  for (std::size_t f = 0; f + 1 < faces.size(); ++f)
+    neighbour = std::max(neighbour, ref::angle_deg(faces[f], faces[f + 1]));
   const double ends = ref::angle_deg(faces.front(), faces.back());
   ASSERT_LT(neighbour, 12);
   ASSERT_GT(ends, 40);
@@ -414,9 +419,8 @@ TEST(CornerNormals, ListedEdgesAndFlatFaces) {
   EXPECT_EQ(by_list[9], vertex[1]);
   // Corner 10 is vertex 5 = (1,0,1) on the y = 0 face: sides y = 0 and x = 1 only.
   EXPECT_LT(ref::angle_deg(by_list[10], D3{s, -s, 0}), 1e-5);
-  EXPECT_LT(max_angle(by_list, reference_corner_normals(cube, [&](std::size_t a, std::size_t b, auto, auto) {
-              return a == 1 || b == 1;
-            })),
+  EXPECT_LT(max_angle(by_list, reference_corner_normals(
+                                   cube, [&](std::size_t a, std::size_t b, auto, auto) { return a == 1 || b == 1; })),
             1e-5);
 }
 
@@ -613,7 +617,8 @@ TEST(CornerNormals, ThreadCountsAndVertexNormalsBitwise) {
   std::vector<Vec3> first;
   for (int threads : {1, 2, 0}) {
     std::unique_ptr<tbb::global_control> limit;
-    if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+    if (threads > 0)
+      limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
     std::vector<Vec3> out(sphere.indices.size());
     const nk::CornerDiagnostics d = nk::corner_normals(sphere.view(), out, crease(30));
     EXPECT_EQ(d.edges.sharp, 0u);
@@ -657,7 +662,8 @@ TEST(CornerNormals, FandiskCreaseCountIsStable) {
   std::vector<Vec3> first;
   for (int threads : {1, 2, 0}) {
     std::unique_ptr<tbb::global_control> limit;
-    if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+    if (threads > 0)
+      limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
     std::vector<Vec3> out(m.indices.size());
     const nk::CornerDiagnostics d = nk::corner_normals(view, out, crease(30));
     EXPECT_EQ(d.edges.by_crease_angle, expected);

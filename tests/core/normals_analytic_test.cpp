@@ -213,7 +213,8 @@ TEST(TriangulationIndependence, AngleIsUnchangedAtACubeCornerUniformAndAreaAreNo
   EXPECT_LT(nk::reference::angle_deg(at7(a, Weighting::Uniform), diagonal), 1e-4);
   EXPECT_NEAR(nk::reference::angle_deg(at7(b, Weighting::Uniform), diagonal), diagonal_deviation, 0.01);
   EXPECT_NEAR(nk::reference::angle_deg(at7(d, Weighting::Uniform), diagonal), diagonal_deviation, 0.01);
-  EXPECT_NEAR(nk::test::angle_degrees(at7(a, Weighting::Uniform), at7(b, Weighting::Uniform)), diagonal_deviation, 0.01);
+  EXPECT_NEAR(nk::test::angle_degrees(at7(a, Weighting::Uniform), at7(b, Weighting::Uniform)), diagonal_deviation,
+              0.01);
   EXPECT_NEAR(nk::test::angle_degrees(at7(b, Weighting::Uniform), at7(c, Weighting::Uniform)),
               std::acos(5.0 / 6.0) * 180 / std::numbers::pi, 0.01);
   EXPECT_NEAR(nk::reference::angle_deg(at7(b, Weighting::Uniform), D3{2, 1, 1}), 0, 1e-4);

@@ -51,7 +51,8 @@ std::string error_of(F&& f) {
 }
 
 void expect_contains(const std::string& message, std::initializer_list<const char*> parts) {
-  for (const char* part : parts) EXPECT_NE(message.find(part), std::string::npos) << "'" << part << "' not in: " << message;
+  for (const char* part : parts)
+    EXPECT_NE(message.find(part), std::string::npos) << "'" << part << "' not in: " << message;
 }
 
 // Every entry point that validates a MeshView reports the same error.
@@ -141,7 +142,8 @@ TEST(InvalidInput, BadFaceOffsets) {
   }
   // Last offset is not the number of indices.
   expect_invalid({positions, indices, std::vector<std::uint32_t>{0, 3, 6, 9, 12, 15, 18, 21, 24, 27}}, {"27", "30"});
-  expect_invalid({positions, indices, std::vector<std::uint32_t>{0, 3, 6, 9, 12, 15, 18, 21, 24, 27, 33}}, {"33", "30"});
+  expect_invalid({positions, indices, std::vector<std::uint32_t>{0, 3, 6, 9, 12, 15, 18, 21, 24, 27, 33}},
+                 {"33", "30"});
   // A lone 0 describes zero faces, but there are 30 indices.
   expect_invalid({positions, indices, std::vector<std::uint32_t>{0}}, {"30"});
 }

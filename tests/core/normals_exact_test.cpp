@@ -91,11 +91,11 @@ TEST(FaceNormals, ConcaveAndCollinearPolygonsUseNewell) {
   //    cross product is zero).
   // And the L traversed backwards: the opposite normal.
   auto tilt = [](float x, float y) { return Vec3{x, 0.6f * y, 0.8f * y}; };
-  const Mesh m = make_mesh({tilt(0, 0), tilt(2, 0), tilt(2, 1), tilt(1, 1), tilt(1, 2), tilt(0, 2),  // 0..5
-                            tilt(2, 1), tilt(0, 2), tilt(0.5f, 1),                                   // 6..8
-                            tilt(1, 0), tilt(1, 1)},                                                 // 9..10
-                           {0, 1, 2, 3, 4, 5, /**/ 0, 6, 7, 8, /**/ 0, 9, 1, 10, /**/ 5, 4, 3, 2, 1, 0},
-                           {0, 6, 10, 14, 20});
+  const Mesh m =
+      make_mesh({tilt(0, 0), tilt(2, 0), tilt(2, 1), tilt(1, 1), tilt(1, 2), tilt(0, 2),  // 0..5
+                 tilt(2, 1), tilt(0, 2), tilt(0.5f, 1),                                   // 6..8
+                 tilt(1, 0), tilt(1, 1)},                                                 // 9..10
+                {0, 1, 2, 3, 4, 5, /**/ 0, 6, 7, 8, /**/ 0, 9, 1, 10, /**/ 5, 4, 3, 2, 1, 0}, {0, 6, 10, 14, 20});
   std::vector<Vec3> n(4);
   const nk::Diagnostics d = nk::face_normals(m.view(), n);
   expect_direction(n[0], {0, -0.8, 0.6}, 1e-6, "L hexagon");
@@ -108,9 +108,9 @@ TEST(FaceNormals, ConcaveAndCollinearPolygonsUseNewell) {
 TEST(FaceNormals, ZeroAreaFacesAreZeroAndCounted) {
   // Triangle with a repeated index, triangle with exactly collinear corners, a bow-tie quad whose
   // two lobes cancel (Newell sum exactly 0), a quad on a line; one good triangle among them.
-  const Mesh m = make_mesh({{0, 0, 0}, {1, 0, 0}, {3, 0, 0}, {1, 1, 0}, {0, 1, 0}, {2, 0, 0}},
-                           {0, 0, 1, /**/ 0, 1, 2, /**/ 0, 3, 1, 4, /**/ 0, 1, 5, 2, /**/ 0, 1, 3},
-                           {0, 3, 6, 10, 14, 17});
+  const Mesh m =
+      make_mesh({{0, 0, 0}, {1, 0, 0}, {3, 0, 0}, {1, 1, 0}, {0, 1, 0}, {2, 0, 0}},
+                {0, 0, 1, /**/ 0, 1, 2, /**/ 0, 3, 1, 4, /**/ 0, 1, 5, 2, /**/ 0, 1, 3}, {0, 3, 6, 10, 14, 17});
   std::vector<Vec3> n(5, Vec3{9, 9, 9});
   const nk::Diagnostics d = nk::face_normals(m.view(), n);
   for (int f = 0; f < 4; ++f) EXPECT_EQ(n[f], (Vec3{0, 0, 0})) << "face " << f;
@@ -145,7 +145,8 @@ TEST(VertexNormals, SinglePolygonsEveryWeighting) {
           std::tuple{&warped, D3{-1, -1, 4}, "warped quad"}}) {
       const std::vector<Vec3> n = nk::vertex_normals(m->view(), with(w));
       ASSERT_EQ(n.size(), m->positions.size());
-      for (std::size_t v = 0; v < n.size(); ++v) expect_direction(n[v], expected, 1e-6, std::string(name) + " " + label(w, v));
+      for (std::size_t v = 0; v < n.size(); ++v)
+        expect_direction(n[v], expected, 1e-6, std::string(name) + " " + label(w, v));
     }
   }
 }
@@ -263,8 +264,8 @@ TEST(VertexNormals, ConvexQuadCornerEveryWeighting) {
   //   Max 1/2, (2sqrt2/3)/3        InverseEdge 1/2, 1/3        InverseSqrtEdge 1/sqrt2, 1/sqrt3
   //   AreaAngle 3pi/4, sqrt2 acos(1/3)
   // Area uses the face area 3/2, not the corner triangle's 1.
-  const Mesh m = make_mesh({{0, 0, 0}, {2, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5f, -1, -1}}, {0, 1, 2, 3, 1, 0, 4},
-                           {0, 4, 7});
+  const Mesh m =
+      make_mesh({{0, 0, 0}, {2, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5f, -1, -1}}, {0, 1, 2, 3, 1, 0, 4}, {0, 4, 7});
   const double a = std::acos(1.0 / 3.0);
   struct Pair {
     Weighting w;
@@ -372,7 +373,8 @@ TEST(VertexNormals, WarpedPolygonMeshMatchesReference) {
   auto id = [](int i, int j) { return std::uint32_t(j * (n + 1) + i); };
   for (int j = 0; j <= n; ++j)
     for (int i = 0; i <= n; ++i)
-      m.positions.push_back({float(i), float(j) + 0.1f * float(i % 3), (i <= 2 && j <= 2) ? 0.0f : float(height(random))});
+      m.positions.push_back(
+          {float(i), float(j) + 0.1f * float(i % 3), (i <= 2 && j <= 2) ? 0.0f : float(height(random))});
   m.face_offsets = {0};
   auto add = [&m](std::initializer_list<std::uint32_t> face) {
     m.indices.insert(m.indices.end(), face);
@@ -417,7 +419,8 @@ TEST(VertexNormals, DefaultIsAngleAndOverloadsAgree) {
   nk::vertex_normals(m.view(), span_out);
   EXPECT_EQ(nk::vertex_normals(m.view()), span_out);
   EXPECT_EQ(nk::vertex_normals(m.view(), with(Weighting::Angle)), span_out);
-  for (std::size_t v = 0; v < 8; ++v) expect_direction(span_out[v], corner_direction(v), 1e-6, label(Weighting::Angle, v));
+  for (std::size_t v = 0; v < 8; ++v)
+    expect_direction(span_out[v], corner_direction(v), 1e-6, label(Weighting::Angle, v));
 }
 
 }  // namespace

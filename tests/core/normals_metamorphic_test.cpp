@@ -58,8 +58,8 @@ double max_component_difference(const std::vector<Vec3>& a, const std::vector<Ve
   EXPECT_EQ(a.size(), b.size());
   double m = 0;
   for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
-    m = std::max({m, std::abs(double(a[i].x) - b[i].x), std::abs(double(a[i].y) - b[i].y),
-                  std::abs(double(a[i].z) - b[i].z)});
+    m = std::max(
+        {m, std::abs(double(a[i].x) - b[i].x), std::abs(double(a[i].y) - b[i].y), std::abs(double(a[i].z) - b[i].z)});
   return m;
 }
 
@@ -224,7 +224,8 @@ TEST(Metamorphic, FaceAndCornerPermutationGiveTheSameNormals) {
       face_of_new[k] = std::uint32_t(f);
     }
     for (Weighting w : all_weightings) {
-      EXPECT_LT(max_component_difference(nk::vertex_normals(m.view(), with(w)), nk::vertex_normals(p.view(), with(w))), 1e-5)
+      EXPECT_LT(max_component_difference(nk::vertex_normals(m.view(), with(w)), nk::vertex_normals(p.view(), with(w))),
+                1e-5)
           << weighting_label(w);
     }
     const std::vector<Vec3> f = nk::face_normals(m.view()), fp = nk::face_normals(p.view());
@@ -244,8 +245,9 @@ Negation compare_negated(const std::vector<Vec3>& original, const std::vector<Ve
   for (std::size_t i = 0; i < original.size(); ++i) {
     const Vec3 negated{-original[i].x, -original[i].y, -original[i].z};
     if (!(flipped[i] == negated)) ++r.inexact;
-    r.max_difference = std::max({r.max_difference, std::abs(double(flipped[i].x) - negated.x),
-                                 std::abs(double(flipped[i].y) - negated.y), std::abs(double(flipped[i].z) - negated.z)});
+    r.max_difference =
+        std::max({r.max_difference, std::abs(double(flipped[i].x) - negated.x),
+                  std::abs(double(flipped[i].y) - negated.y), std::abs(double(flipped[i].z) - negated.z)});
   }
   return r;
 }
@@ -260,7 +262,8 @@ TEST(Metamorphic, FlippedWindingNegatesNormalsWithinRounding) {
     std::reverse(pf.indices.begin() + p.face_offsets[f] + 1, pf.indices.begin() + p.face_offsets[f + 1]);
   for (const auto& [m, flipped] : {std::pair{&t, &tf}, std::pair{&p, &pf}}) {
     for (Weighting w : all_weightings) {
-      const Negation r = compare_negated(nk::vertex_normals(m->view(), with(w)), nk::vertex_normals(flipped->view(), with(w)));
+      const Negation r =
+          compare_negated(nk::vertex_normals(m->view(), with(w)), nk::vertex_normals(flipped->view(), with(w)));
       EXPECT_LT(r.max_difference, 1e-6) << weighting_label(w);
     }
     EXPECT_LT(compare_negated(nk::face_normals(m->view()), nk::face_normals(flipped->view())).max_difference, 1e-6);
@@ -296,7 +299,8 @@ TEST(Metamorphic, BatchedTriangleTermsEqualOneAtATimeBitwise) {
   as_polygons.face_offsets.resize(t.face_count() + 1);
   for (std::size_t f = 0; f <= t.face_count(); ++f) as_polygons.face_offsets[f] = std::uint32_t(3 * f);
   for (Weighting w : all_weightings) {
-    const auto batched = nk::vertex_normals(t.view(), with(w)), single = nk::vertex_normals(as_polygons.view(), with(w));
+    const auto batched = nk::vertex_normals(t.view(), with(w)),
+               single = nk::vertex_normals(as_polygons.view(), with(w));
     EXPECT_EQ(first_difference(batched, single), batched.size()) << weighting_label(w);
   }
 }
@@ -505,7 +509,8 @@ TEST(Metamorphic, WeldGivesSeamVerticesTheSharedNormal) {
       const std::vector<Vec3> n8 = nk::vertex_normals(eight.view(), with(w));
       for (std::size_t v = 0; v < 24; ++v) {
         const Vec3 p = m.positions[v];
-        EXPECT_LT(nk::test::angle_degrees(n[v], n8[std::size_t(p.x) + 2 * std::size_t(p.y) + 4 * std::size_t(p.z)]), 1e-5);
+        EXPECT_LT(nk::test::angle_degrees(n[v], n8[std::size_t(p.x) + 2 * std::size_t(p.y) + 4 * std::size_t(p.z)]),
+                  1e-5);
       }
       // Without weld each copy has its own square's normal.
       options.weld = false;

@@ -67,7 +67,8 @@ TEST_P(RealMesh, NormalsAreFiniteUnitOrCountedZeroAndPerpendicular) {
       const D3 b = nk::reference::to_d(m.positions[m.indices[3 * f + (i + 1) % 3]]);
       const double l = nk::reference::length(b - a);
       if (l == 0) continue;
-      worst_perpendicular = std::max(worst_perpendicular, std::abs(nk::reference::dot(nk::reference::to_d(faces[f]), b - a)) / l);
+      worst_perpendicular =
+          std::max(worst_perpendicular, std::abs(nk::reference::dot(nk::reference::to_d(faces[f]), b - a)) / l);
       ++checked_edges;
     }
   }

@@ -84,7 +84,8 @@ Mesh upper_hemisphere(int subdivisions) {
   for (std::size_t c = 0; c < sphere.indices.size(); c += 3) {
     const float z = sphere.positions[sphere.indices[c]].z + sphere.positions[sphere.indices[c + 1]].z +
                     sphere.positions[sphere.indices[c + 2]].z;
-    if (z > 0) cap.indices.insert(cap.indices.end(), sphere.indices.begin() + long(c), sphere.indices.begin() + long(c) + 3);
+    if (z > 0)
+      cap.indices.insert(cap.indices.end(), sphere.indices.begin() + long(c), sphere.indices.begin() + long(c) + 3);
   }
   return cap;
 }
@@ -96,8 +97,8 @@ Mesh moebius_strip(std::uint32_t segments) {
     const double angle = 2 * std::numbers::pi * i / segments;
     for (const double side : {-0.5, 0.5}) {
       const double radius = 2 + side * std::cos(angle / 2);
-      strip.positions.push_back({float(radius * std::cos(angle)), float(radius * std::sin(angle)),
-                                 float(side * std::sin(angle / 2))});
+      strip.positions.push_back(
+          {float(radius * std::cos(angle)), float(radius * std::sin(angle)), float(side * std::sin(angle / 2))});
     }
   }
   auto a = [](std::uint32_t i) { return 2 * i; };
@@ -210,7 +211,7 @@ TEST(Orient, TwoComponentsAreOrientedEachOnItsOwn) {
   for (const std::uint32_t v : cube.indices) mesh.indices.push_back(v + offset);
   Flags damage(mesh.face_count(), 0);
   std::fill(damage.begin() + long(sphere_faces), damage.end(), 1);  // the cube inside out
-  damage[3] = 1;                                                   // one sphere face
+  damage[3] = 1;                                                    // one sphere face
   Mesh damaged = mesh;
   flip_faces(damaged, damage);
   const OrientReport report = orient(damaged);
@@ -361,7 +362,7 @@ TEST(FlipFaces, KeepsCornerZeroAndReversesTheRest) {
   mesh.texcoord_indices = {10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21};
   mesh.normal_indices = {20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31};
   mesh.face_properties = {
-      Property{.name = "uv", .is_list = true, .values = {}, .list_offsets = {0, 10, 16, 24}},  // 2 per corner
+      Property{.name = "uv", .is_list = true, .values = {}, .list_offsets = {0, 10, 16, 24}},       // 2 per corner
       Property{.name = "tag", .is_list = true, .values = {7, 8, 9}, .list_offsets = {0, 1, 2, 3}},  // not per corner
       Property{.name = "quality", .values = {1, 2, 3}, .list_offsets = {}}};
   for (int k = 0; k < 24; ++k) mesh.face_properties[0].values.push_back(k);
@@ -369,8 +370,8 @@ TEST(FlipFaces, KeepsCornerZeroAndReversesTheRest) {
   EXPECT_EQ(mesh.indices, (Indices{0, 4, 3, 2, 1, 5, 0, 2, 4, 3, 1, 6}));
   EXPECT_EQ(mesh.texcoord_indices, (Indices{10, 14, 13, 12, 11, 15, 16, 17, 18, 21, 20, 19}));
   EXPECT_EQ(mesh.normal_indices, (Indices{20, 24, 23, 22, 21, 25, 26, 27, 28, 31, 30, 29}));
-  EXPECT_EQ(mesh.face_properties[0].values,
-            (std::vector<double>{0, 1, 8, 9, 6, 7, 4, 5, 2, 3, 10, 11, 12, 13, 14, 15, 16, 17, 22, 23, 20, 21, 18, 19}));
+  EXPECT_EQ(mesh.face_properties[0].values, (std::vector<double>{0,  1,  8,  9,  6,  7,  4,  5,  2,  3,  10, 11,
+                                                                 12, 13, 14, 15, 16, 17, 22, 23, 20, 21, 18, 19}));
   EXPECT_EQ(mesh.face_properties[1].values, (std::vector<double>{7, 8, 9}));
   EXPECT_EQ(mesh.face_properties[2].values, (std::vector<double>{1, 2, 3}));
   // Flipping twice is the identity.

@@ -189,9 +189,12 @@ inline VertexResult vertex_normals(const MeshView& mesh, Weighting weighting, bo
   return r;
 }
 
-inline constexpr Weighting all_weightings[] = {Weighting::Uniform,           Weighting::Angle,
-                                               Weighting::Area,              Weighting::Max,
-                                               Weighting::InverseEdgeLength, Weighting::InverseSqrtEdgeLength,
+inline constexpr Weighting all_weightings[] = {Weighting::Uniform,
+                                               Weighting::Angle,
+                                               Weighting::Area,
+                                               Weighting::Max,
+                                               Weighting::InverseEdgeLength,
+                                               Weighting::InverseSqrtEdgeLength,
                                                Weighting::AreaAngle};
 
 inline const char* weighting_label(Weighting w) {

@@ -105,7 +105,8 @@ TEST(SplitVertices, FlatCubeHas24Vertices) {
   EXPECT_EQ(split.new_to_old, (Indices{0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4, 5, 5, 5, 6, 6, 6, 7, 7, 7}));
   // Face 0 (0 3 2 1) is the first face of vertices 0..3: their copy 0.
   // Face 2 (0 1 5 4): second face of 0 and 1, first of 5, second of 4 (after face 1).
-  EXPECT_EQ(split.indices, (Indices{0, 9, 6, 3, 12, 15, 18, 21, 1, 4, 16, 13, 5, 7, 19, 17, 8, 10, 22, 20, 11, 2, 14, 23}));
+  EXPECT_EQ(split.indices,
+            (Indices{0, 9, 6, 3, 12, 15, 18, 21, 1, 4, 16, 13, 5, 7, 19, 17, 8, 10, 22, 20, 11, 2, 14, 23}));
   EXPECT_EQ(split.indices, expected_indices(cube, normals));
   expect_consistent(cube, normals, split);
 }
@@ -190,8 +191,12 @@ TEST(SplitVertices, PerCornerTexcoordsSplitAtSeams) {
 TEST(SplitVertices, CarriesEveryVertexAttributeAndKeepsFaceData) {
   Mesh cube = cube_quads();
   cube.texcoords = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0, 0.5f}, {1, 0.5f}, {0.5f, 1}, {0.5f, 0}};
-  Property red{.name = "red", .type = ScalarType::UInt8, .values = {10, 20, 30, 40, 50, 60, 70, 80}, .list_offsets = {}};
-  Property tags{.name = "tags", .type = ScalarType::Int32, .is_list = true, .values = {1, 2, 3, 4, 5, 6},
+  Property red{
+      .name = "red", .type = ScalarType::UInt8, .values = {10, 20, 30, 40, 50, 60, 70, 80}, .list_offsets = {}};
+  Property tags{.name = "tags",
+                .type = ScalarType::Int32,
+                .is_list = true,
+                .values = {1, 2, 3, 4, 5, 6},
                 .list_offsets = {0, 0, 1, 1, 3, 3, 3, 5, 6}};  // vertex 1: {1}, 3: {2, 3}, 6: {4, 5}, 7: {6}
   cube.vertex_properties = {red, tags};
   cube.face_properties = {Property{.name = "quality", .values = {1, 2, 3, 4, 5, 6}, .list_offsets = {}}};
@@ -253,7 +258,8 @@ TEST(SplitVertices, WideFanUsesManyCopiesOfOneVertex) {
   constexpr std::uint32_t rim = 201, labels = 50;
   Mesh fan;
   fan.positions.push_back({0, 0, 0});
-  for (std::uint32_t i = 0; i < rim; ++i) fan.positions.push_back({std::cos(0.03f * float(i)), std::sin(0.03f * float(i)), 0});
+  for (std::uint32_t i = 0; i < rim; ++i)
+    fan.positions.push_back({std::cos(0.03f * float(i)), std::sin(0.03f * float(i)), 0});
   std::vector<Vec3> normals;
   for (std::uint32_t t = 0; t + 1 < rim; ++t) {
     fan.indices.insert(fan.indices.end(), {0, t + 1, t + 2});
@@ -304,9 +310,13 @@ TEST(SplitVertices, Errors) {
   const std::vector<Vec2> uv(4);
   std::vector<std::uint32_t> uv_indices(24, 0);
   uv_indices[17] = 4;
-  EXPECT_EQ(error_of([&] { split_vertices(cube.view(), normals, {uv, uv_indices}); }),
+  EXPECT_EQ(error_of([&] {
+              split_vertices(cube.view(), normals, {uv, uv_indices});
+            }),
             "split_vertices: texcoord index of corner 17 is 4, but there are 4 texcoords");
-  EXPECT_EQ(error_of([&] { split_vertices(cube.view(), normals, {uv, std::span(uv_indices).first(3)}); }),
+  EXPECT_EQ(error_of([&] {
+              split_vertices(cube.view(), normals, {uv, std::span(uv_indices).first(3)});
+            }),
             "split_vertices: 3 texcoord indices, but the mesh has 24 corners");
   Mesh bad = cube;
   bad.vertex_properties = {Property{.name = "red", .values = {1, 2, 3}, .list_offsets = {}}};
@@ -386,14 +396,22 @@ TEST(RenumberVertices, ErrorsNameTheEntry) {
   Mesh mesh;
   mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   mesh.indices = {0, 1, 2};
-  EXPECT_EQ(error_of([&] { (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 1}); }),
+  EXPECT_EQ(error_of([&] {
+              (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 1});
+            }),
             "renumber_vertices: the order has 2 entries, but the mesh has 3 vertices");
-  EXPECT_EQ(error_of([&] { (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 3, 1}); }),
+  EXPECT_EQ(error_of([&] {
+              (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 3, 1});
+            }),
             "renumber_vertices: entry 1 of the order is 3, out of range");
-  EXPECT_EQ(error_of([&] { (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 1, 0}); }),
+  EXPECT_EQ(error_of([&] {
+              (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 1, 0});
+            }),
             "renumber_vertices: entry 2 of the order is 0, which an earlier entry already names");
   mesh.normals = {{0, 0, 1}};
-  EXPECT_EQ(error_of([&] { (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 1, 2}); }),
+  EXPECT_EQ(error_of([&] {
+              (void)renumber_vertices(mesh, std::vector<std::uint32_t>{0, 1, 2});
+            }),
             "renumber_vertices: 1 normals without normal indices, but 3 vertices");
 }
 

@@ -94,7 +94,6 @@ TEST(Topology, OwnsItsArrays) {
   EXPECT_EQ(t.vertex_count(), 42u);
 }
 
-
 TEST(Topology, BorrowingRefersToTheCallersIndicesAndBuildsTheSameArrays) {
   const Mesh m = nk::shuffle_vertices(nk::icosphere(7), 3);  // also the first-use renumbering
   const Topology owned = Topology::build(m.view());
@@ -177,7 +176,9 @@ TEST(Topology, WeldCanonicalMap) {
 TEST(Topology, WeldIsBitwiseNotApproximate) {
   // Positions one float ulp apart do not weld; identical ones do.
   Mesh m;
-  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, std::nextafter(0.0f, 1.0f)}, {std::nextafter(1.0f, 2.0f), 0, 0}, {0, 1, 0}};
+  m.positions = {
+      {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, std::nextafter(0.0f, 1.0f)}, {std::nextafter(1.0f, 2.0f), 0, 0},
+      {0, 1, 0}};
   m.indices = {0, 1, 2, 3, 4, 5};
   const Topology t = Topology::build(m.view(), {.weld = true});
   EXPECT_EQ(t.welded_vertices(), 1u);  // only vertex 5 = vertex 2
@@ -196,7 +197,8 @@ TEST(Topology, BlockVertexBounds) {
   ASSERT_EQ(t.block_max_vertex().size(), blocks);
   for (std::size_t b = 0; b < blocks; ++b) {
     std::uint32_t lo = ~0u, hi = 0;
-    for (std::size_t c = 3 * b * Topology::block_faces; c < std::min(m.indices.size(), 3 * (b + 1) * Topology::block_faces); ++c) {
+    for (std::size_t c = 3 * b * Topology::block_faces;
+         c < std::min(m.indices.size(), 3 * (b + 1) * Topology::block_faces); ++c) {
       lo = std::min(lo, m.indices[c]);
       hi = std::max(hi, m.indices[c]);
     }

@@ -143,8 +143,8 @@ TEST(VertexOrder, TopologyAndWeldPathsRenumberToo) {
   ASSERT_EQ(first_use_offsets.size(), shuffled.positions.size() + 1);
   std::size_t wrong_counts = 0;
   for (std::size_t n = 0; n + 1 < first_use_offsets.size(); ++n)
-    wrong_counts += first_use_offsets[n + 1] - first_use_offsets[n] !=
-                    topology.corners_of(topology.first_use_order()[n]).size();
+    wrong_counts +=
+        first_use_offsets[n + 1] - first_use_offsets[n] != topology.corners_of(topology.first_use_order()[n]).size();
   EXPECT_EQ(wrong_counts, 0u);
   std::vector<Vec3> reused(direct.size());
   vertex_normals(topology, shuffled.positions, reused);

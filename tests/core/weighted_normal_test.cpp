@@ -157,7 +157,8 @@ TEST(WeightedNormals, ThresholdMakesTiesByTheRankLeader) {
   const Mesh cube = ref::cube_quads();
   const std::vector<Vec3> out = nk::weighted_normals(cube.view(), mode(WeightedNormalMode::FaceArea, 100, 0));
   const std::vector<Vec3> vertex = nk::vertex_normals(cube.view());
-  for (std::size_t c = 0; c < out.size(); ++c) EXPECT_LT(nk::test::angle_degrees(out[c], vertex[cube.indices[c]]), 1e-5);
+  for (std::size_t c = 0; c < out.size(); ++c)
+    EXPECT_LT(nk::test::angle_degrees(out[c], vertex[cube.indices[c]]), 1e-5);
 }
 
 TEST(WeightedNormals, KeepSharpUsesTheSmoothFans) {
@@ -178,7 +179,8 @@ TEST(WeightedNormals, KeepSharpUsesTheSmoothFans) {
   EXPECT_EQ(one.fans, 8u);
   EXPECT_EQ(one.edges.sharp, 0u);
   const std::vector<Vec3> vertex = nk::vertex_normals(cube.view());
-  for (std::size_t c = 0; c < out.size(); ++c) EXPECT_LT(nk::test::angle_degrees(out[c], vertex[cube.indices[c]]), 1e-5);
+  for (std::size_t c = 0; c < out.size(); ++c)
+    EXPECT_LT(nk::test::angle_degrees(out[c], vertex[cube.indices[c]]), 1e-5);
 
   // Top face (z = 1) flat, the rest one fan per vertex: top corners +z, the top vertices'
   // side corners weighted over the two sides only.
@@ -219,7 +221,7 @@ TEST(WeightedNormals, ZeroAreaFacesTakeNoPartAndNoRank) {
   const double k = nk::weighted_normal_base(60);
   const double w[3] = {angle[0], angle[1] / k, angle[2] / (k * k)};
   EXPECT_LT(ref::angle_deg(out[0], blend(w)), 1e-5);
-  EXPECT_EQ(out[9], out[0]);  // the zero-area corner at vertex 0 takes the vertex's normal
+  EXPECT_EQ(out[9], out[0]);   // the zero-area corner at vertex 0 takes the vertex's normal
   EXPECT_EQ(out[11], Vec3{});  // vertex 7 has nothing else
   WeightedNormalOptions strict = options;
   strict.strict = true;
@@ -234,7 +236,8 @@ TEST(WeightedNormals, ThreadsAndTopologyPathAreBitwiseEqual) {
   std::vector<Vec3> first;
   for (int threads : {1, 2, 0}) {
     std::unique_ptr<tbb::global_control> limit;
-    if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+    if (threads > 0)
+      limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
     std::vector<Vec3> out(sphere.indices.size());
     const nk::CornerDiagnostics d = nk::weighted_normals(sphere.view(), out, options);
     EXPECT_GT(d.edges.sharp, 0u);

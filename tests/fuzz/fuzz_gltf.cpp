@@ -3,8 +3,8 @@
 // base directory, so no external file is ever opened. A mesh that reads is written as .glb
 // (through write_mesh into a temporary folder) and read back: positions, indices and the
 // primitive of each face must survive.
-//   CXX=clang++-14 cmake -S . -B build-fuzz -DNK_BUILD_FUZZ=ON -DNK_BUILD_TESTS=OFF && cmake --build build-fuzz --target nk_fuzz_gltf
-//   build-fuzz/nk_fuzz_gltf -max_total_time=60 -rss_limit_mb=2048 CORPUS
+//   CXX=clang++-14 cmake -S . -B build-fuzz -DNK_BUILD_FUZZ=ON -DNK_BUILD_TESTS=OFF && cmake --build build-fuzz
+//   --target nk_fuzz_gltf build-fuzz/nk_fuzz_gltf -max_total_time=60 -rss_limit_mb=2048 CORPUS
 // tinygltf itself is Debian's shared library and not instrumented: crashes inside it are found,
 // coverage of it is not.
 #include <cstddef>

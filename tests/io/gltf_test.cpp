@@ -78,9 +78,15 @@ class JsonParser {
       char c = text_[at_++];
       if (c == '\\') {
         c = text_.at(at_++);
-        if (c == 'n') c = '\n';
-        else if (c == 't') c = '\t';
-        else if (c == 'u') { out += "\\u" + std::string(text_.substr(at_, 4)); at_ += 4; continue; }
+        if (c == 'n')
+          c = '\n';
+        else if (c == 't')
+          c = '\t';
+        else if (c == 'u') {
+          out += "\\u" + std::string(text_.substr(at_, 4));
+          at_ += 4;
+          continue;
+        }
       }
       out += c;
     }
@@ -93,12 +99,18 @@ class JsonParser {
     if (c == '{') {
       value.kind = Json::Object;
       ++at_;
-      if (next() == '}') { ++at_; return value; }
+      if (next() == '}') {
+        ++at_;
+        return value;
+      }
       for (;;) {
         const std::string key = parse_string();
         expect(':');
         value.members[key] = parse_value();
-        if (next() == ',') { ++at_; continue; }
+        if (next() == ',') {
+          ++at_;
+          continue;
+        }
         expect('}');
         return value;
       }
@@ -106,10 +118,16 @@ class JsonParser {
     if (c == '[') {
       value.kind = Json::Array;
       ++at_;
-      if (next() == ']') { ++at_; return value; }
+      if (next() == ']') {
+        ++at_;
+        return value;
+      }
       for (;;) {
         value.items.push_back(parse_value());
-        if (next() == ',') { ++at_; continue; }
+        if (next() == ',') {
+          ++at_;
+          continue;
+        }
         expect(']');
         return value;
       }
@@ -119,9 +137,21 @@ class JsonParser {
       value.text = parse_string();
       return value;
     }
-    if (text_.substr(at_, 4) == "true") { at_ += 4; value.kind = Json::Bool; value.boolean = true; return value; }
-    if (text_.substr(at_, 5) == "false") { at_ += 5; value.kind = Json::Bool; return value; }
-    if (text_.substr(at_, 4) == "null") { at_ += 4; return value; }
+    if (text_.substr(at_, 4) == "true") {
+      at_ += 4;
+      value.kind = Json::Bool;
+      value.boolean = true;
+      return value;
+    }
+    if (text_.substr(at_, 5) == "false") {
+      at_ += 5;
+      value.kind = Json::Bool;
+      return value;
+    }
+    if (text_.substr(at_, 4) == "null") {
+      at_ += 4;
+      return value;
+    }
     std::size_t end = at_;
     while (end < text_.size() && std::strchr("+-0123456789.eE", text_[end])) ++end;
     value.kind = Json::Number;
@@ -207,12 +237,26 @@ std::vector<double> accessor_values(const Glb& glb, int index) {
   for (std::size_t e = 0; e < std::size_t(accessor["count"].integer()); ++e)
     for (std::size_t c = 0; c < components; ++c) {
       const char* at = glb.bin.data() + base + e * stride + c * size;
-      if (type == 5126) { float f; std::memcpy(&f, at, 4); values.push_back(f); }
-      else if (type == 5125) { std::uint32_t v; std::memcpy(&v, at, 4); values.push_back(v); }
-      else if (type == 5123) { std::uint16_t v; std::memcpy(&v, at, 2); values.push_back(v); }
-      else if (type == 5122) { std::int16_t v; std::memcpy(&v, at, 2); values.push_back(v); }
-      else if (type == 5121) values.push_back(static_cast<unsigned char>(*at));
-      else values.push_back(static_cast<signed char>(*at));
+      if (type == 5126) {
+        float f;
+        std::memcpy(&f, at, 4);
+        values.push_back(f);
+      } else if (type == 5125) {
+        std::uint32_t v;
+        std::memcpy(&v, at, 4);
+        values.push_back(v);
+      } else if (type == 5123) {
+        std::uint16_t v;
+        std::memcpy(&v, at, 2);
+        values.push_back(v);
+      } else if (type == 5122) {
+        std::int16_t v;
+        std::memcpy(&v, at, 2);
+        values.push_back(v);
+      } else if (type == 5121)
+        values.push_back(static_cast<unsigned char>(*at));
+      else
+        values.push_back(static_cast<signed char>(*at));
     }
   return values;
 }
@@ -244,7 +288,8 @@ void expect_same_geometry(const Mesh& a, const Mesh& b) {
     EXPECT_EQ(a.vertex_properties[i].values, b.vertex_properties[i].values) << a.vertex_properties[i].name;
   }
   ASSERT_EQ(a.face_properties.size(), b.face_properties.size());
-  for (std::size_t i = 0; i < a.face_properties.size(); ++i) EXPECT_EQ(a.face_properties[i].values, b.face_properties[i].values);
+  for (std::size_t i = 0; i < a.face_properties.size(); ++i)
+    EXPECT_EQ(a.face_properties[i].values, b.face_properties[i].values);
 }
 
 // --- the real files ------------------------------------------------------------------------
@@ -264,7 +309,8 @@ TEST(GltfRead, RealFilesMatchTheirJson) {
         const std::vector<double> values = accessor_values(glb, position);
         for (const double v : values) expected_positions.push_back(float(v));
         const std::vector<double> indices = accessor_values(glb, p["indices"].integer());
-        for (std::size_t c = 0; c < indices.size(); ++c) EXPECT_EQ(mesh.indices[3 * faces + c], vertices + std::size_t(indices[c]));
+        for (std::size_t c = 0; c < indices.size(); ++c)
+          EXPECT_EQ(mesh.indices[3 * faces + c], vertices + std::size_t(indices[c]));
         for (std::size_t f = 0; f < indices.size() / 3; ++f)
           EXPECT_EQ(mesh.face_properties[0].values[faces + f], double(primitive));
         vertices += values.size() / 3;
@@ -381,7 +427,8 @@ TEST(GltfRoundTrip, DocumentIsKept) {
     const Glb in = split_glb(file_bytes(test::shared_data(real(file))));
     // Computing normals with a crease splits vertices: the document must survive that too.
     Mesh mesh = read_mesh(test::shared_data(real(file)));
-    mesh = split_vertices(std::move(mesh), corner_normals(mesh.view(), {.sharp = {.crease_angle_degrees = 30.0f}})).mesh;
+    mesh =
+        split_vertices(std::move(mesh), corner_normals(mesh.view(), {.sharp = {.crease_angle_degrees = 30.0f}})).mesh;
     write_mesh(dir / "out.glb", mesh);
     const Glb out = split_glb(file_bytes(dir / "out.glb"));
     for (const char* part : {"materials", "nodes", "scenes", "scene", "textures", "cameras", "extensionsUsed", "asset"})
@@ -430,7 +477,8 @@ void expect_valid_glb(const std::string& bytes) {
         const std::vector<double> values = accessor_values(glb, index.integer());
         for (std::size_t c = 0; c < 3; ++c) {
           double low = INFINITY, high = -INFINITY;
-          for (std::size_t i = c; i < values.size(); i += 3) low = std::min(low, values[i]), high = std::max(high, values[i]);
+          for (std::size_t i = c; i < values.size(); i += 3)
+            low = std::min(low, values[i]), high = std::max(high, values[i]);
           EXPECT_EQ(accessor["min"][c].number, low);
           EXPECT_EQ(accessor["max"][c].number, high);
         }
@@ -441,13 +489,15 @@ void expect_valid_glb(const std::string& bytes) {
     }
   for (const Json& animation : glb.json["animations"].items)
     for (const Json& sampler : animation["samplers"].items)
-      accessor_used[std::size_t(sampler["input"].integer())] = accessor_used[std::size_t(sampler["output"].integer())] = true;
+      accessor_used[std::size_t(sampler["input"].integer())] = accessor_used[std::size_t(sampler["output"].integer())] =
+          true;
   for (std::size_t a = 0; a < accessor_used.size(); ++a) {
     EXPECT_TRUE(accessor_used[a]) << "accessor " << a << " is referenced by nothing";
     view_used[std::size_t(glb.json["accessors"][a]["bufferView"].integer())] = true;
   }
   for (const Json& image : glb.json["images"].items) view_used[std::size_t(image["bufferView"].integer())] = true;
-  for (std::size_t v = 0; v < view_used.size(); ++v) EXPECT_TRUE(view_used[v]) << "bufferView " << v << " is referenced by nothing";
+  for (std::size_t v = 0; v < view_used.size(); ++v)
+    EXPECT_TRUE(view_used[v]) << "bufferView " << v << " is referenced by nothing";
 }
 
 TEST(GltfWrite, OutputFollowsTheSpecRules) {
@@ -456,7 +506,8 @@ TEST(GltfWrite, OutputFollowsTheSpecRules) {
     SCOPED_TRACE(file);
     NK_REQUIRE_DATA(real(file));
     Mesh mesh = read_mesh(test::shared_data(real(file)));
-    mesh = split_vertices(std::move(mesh), corner_normals(mesh.view(), {.sharp = {.crease_angle_degrees = 20.0f}})).mesh;
+    mesh =
+        split_vertices(std::move(mesh), corner_normals(mesh.view(), {.sharp = {.crease_angle_degrees = 20.0f}})).mesh;
     write_mesh(dir / "out.glb", mesh);
     expect_valid_glb(file_bytes(dir / "out.glb"));
   }
@@ -480,10 +531,11 @@ HandBuilt hand_built() {
   for (const std::uint8_t i : {0, 1, 2, 0, 2, 3}) put(bin, i);  // view 1: 96..102, u8 triangles
   pad4(bin, '\0');
   for (const std::uint16_t i : {0, 1, 3, 2}) put(bin, i);  // view 2: 104..112, u16 strip
-  put<std::uint8_t>(bin, 2);                              // view 3: 112..113, sparse index
+  put<std::uint8_t>(bin, 2);                               // view 3: 112..113, sparse index
   pad4(bin, '\0');
   for (const float c : {5.0f, 5.0f, 5.0f}) put(bin, c);  // view 4: 116..128, sparse value
-  for (const std::uint8_t c : {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 128}) put(bin, c);  // view 5: 128..140, COLOR_0 u8
+  for (const std::uint8_t c : {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 128})
+    put(bin, c);  // view 5: 128..140, COLOR_0 u8
   doc.json = R"({
   "asset": {"version": "2.0", "generator": "hand"},
   "buffers": [{"byteLength": 140}],
@@ -527,11 +579,13 @@ TEST(GltfRead, HandBuiltPrimitives) {
   // Primitive 0 (u8 triangles, interleaved) 0..3, 1 (sparse, u16 strip) 4..7, 2 (fan, not
   // indexed) 8..11, 3 is POINTS (not in the mesh), 4 (not indexed, COLOR_0) 12..14.
   ASSERT_EQ(mesh.vertex_count(), 15u);
-  const std::vector<Vec3> expected_positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 0}, {1, 0, 0}, {5, 5, 5}, {0, 1, 0},
-                                                {0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 0}, {1, 0, 0}, {1, 1, 0}};
+  const std::vector<Vec3> expected_positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 0},
+                                                {1, 0, 0}, {5, 5, 5}, {0, 1, 0}, {0, 0, 0}, {1, 0, 0},
+                                                {1, 1, 0}, {0, 1, 0}, {0, 0, 0}, {1, 0, 0}, {1, 1, 0}};
   EXPECT_EQ(mesh.positions, expected_positions);
   // Strip {v_i, v_(i+1+i%2), v_(i+2-i%2)} over corners 0 1 3 2; fan {v_(i+1), v_(i+2), v_0}.
-  const std::vector<std::uint32_t> expected_indices = {0, 1, 2, 0, 2, 3, 4, 5, 7, 5, 6, 7, 9, 10, 8, 10, 11, 8, 12, 13, 14};
+  const std::vector<std::uint32_t> expected_indices = {0, 1, 2,  0, 2,  3,  4, 5,  7,  5, 6,
+                                                       7, 9, 10, 8, 10, 11, 8, 12, 13, 14};
   EXPECT_EQ(mesh.indices, expected_indices);
   ASSERT_EQ(mesh.face_properties.size(), 1u);
   EXPECT_EQ(mesh.face_properties[0].values, (std::vector<double>{0, 0, 1, 1, 2, 2, 3}));
@@ -611,7 +665,8 @@ TEST(GltfWrite, ObjToGlbGivesTheSameGeometry) {
   Mesh mesh = read_obj(obj, "quad.obj");
   // Per-corner OBJ attributes: split first, as normalkit normals does for non-OBJ output.
   std::vector<Vec3> corner_normals_of(mesh.indices.size());
-  for (std::size_t c = 0; c < corner_normals_of.size(); ++c) corner_normals_of[c] = mesh.normals[mesh.normal_indices[c]];
+  for (std::size_t c = 0; c < corner_normals_of.size(); ++c)
+    corner_normals_of[c] = mesh.normals[mesh.normal_indices[c]];
   const Mesh split = split_vertices(mesh, corner_normals_of).mesh;
   const std::filesystem::path path = test::temp_dir("gltf-obj") / "quad.glb";
   write_mesh(path, split);
@@ -621,15 +676,20 @@ TEST(GltfWrite, ObjToGlbGivesTheSameGeometry) {
   // The quad is fanned from its first corner: (0 1 2) (0 2 3), then the triangle.
   ASSERT_EQ(back.face_count(), 3u);
   const std::vector<std::uint32_t> fan = {0, 1, 2, 0, 2, 3};
-  for (std::size_t c = 0; c < 6; ++c) EXPECT_EQ(back.positions[back.indices[c]], split.positions[split.indices[fan[c]]]);
-  for (std::size_t c = 0; c < 3; ++c) EXPECT_EQ(back.positions[back.indices[6 + c]], split.positions[split.indices[4 + c]]);
+  for (std::size_t c = 0; c < 6; ++c)
+    EXPECT_EQ(back.positions[back.indices[c]], split.positions[split.indices[fan[c]]]);
+  for (std::size_t c = 0; c < 3; ++c)
+    EXPECT_EQ(back.positions[back.indices[6 + c]], split.positions[split.indices[4 + c]]);
   EXPECT_EQ(back.positions, split.positions);
   EXPECT_EQ(back.normals, split.normals);
   EXPECT_EQ(back.texcoords, split.texcoords);
   const Glb glb = split_glb(bytes);
   EXPECT_EQ(glb.json["asset"]["version"].text, "2.0");
   EXPECT_EQ(glb.json["scenes"][0]["nodes"][0].integer(), 0);
-  EXPECT_EQ(glb.json["accessors"][std::size_t(glb.json["meshes"][0]["primitives"][0]["indices"].integer())]["componentType"].integer(), 5123);
+  EXPECT_EQ(
+      glb.json["accessors"][std::size_t(glb.json["meshes"][0]["primitives"][0]["indices"].integer())]["componentType"]
+          .integer(),
+      5123);
 }
 
 TEST(GltfWrite, PointCloudIsAPointsPrimitive) {
@@ -656,7 +716,8 @@ TEST(GltfWrite, GltfWithExternalBinReadsBack) {
 TEST(GltfFormat, ExtensionsAreKnown) {
   EXPECT_EQ(format_from_path("a.GLB"), FileFormat::Glb);
   EXPECT_EQ(format_from_path("a.gltf"), FileFormat::Gltf);
-  EXPECT_EQ(error_of([] { format_from_path("a.fbx"); }), "a.fbx: unknown mesh format '.fbx' (expected .obj, .ply, .stl, .off, .glb or .gltf)");
+  EXPECT_EQ(error_of([] { format_from_path("a.fbx"); }),
+            "a.fbx: unknown mesh format '.fbx' (expected .obj, .ply, .stl, .off, .glb or .gltf)");
 }
 
 // --- errors ---------------------------------------------------------------------------------
@@ -666,8 +727,10 @@ std::string triangle_json(const std::string& position_accessor, const std::strin
                           const std::string& attributes = R"("POSITION": 0)", const std::string& more = "") {
   return R"({"asset": {"version": "2.0"}, "buffers": [{"byteLength": 36}],
     "bufferViews": [{"buffer": 0, "byteLength": 36}],
-    "accessors": [)" + position_accessor + extra_accessors + R"(],
-    "meshes": [{"primitives": [{"attributes": {)" + attributes + "}" + more + "}]}]}";
+    "accessors": [)" +
+         position_accessor + extra_accessors + R"(],
+    "meshes": [{"primitives": [{"attributes": {)" +
+         attributes + "}" + more + "}]}]}";
 }
 std::string triangle_bin(float last_x = 0) {
   std::string bin;
@@ -682,36 +745,45 @@ std::string read_error(const std::string& json, const std::string& bin = triangl
 
 TEST(GltfErrors, Container) {
   EXPECT_EQ(error_of([] { read_gltf("", "e.glb"); }), "e.glb: empty file");
-  EXPECT_EQ(error_of([] { read_gltf(std::string("glTF\2\0\0\0", 8), "e.glb"); }), "e.glb: byte 0: a GLB header has 12 bytes, but the file has 8");
+  EXPECT_EQ(error_of([] { read_gltf(std::string("glTF\2\0\0\0", 8), "e.glb"); }),
+            "e.glb: byte 0: a GLB header has 12 bytes, but the file has 8");
   std::string glb = make_glb(triangle_json(float_positions), triangle_bin());
   std::string bad = glb;
   bad[4] = 1;
   EXPECT_EQ(error_of([&] { read_gltf(bad, "e.glb"); }), "e.glb: byte 4: GLB version 1 is not supported (expected 2)");
   bad = glb + "    ";
-  EXPECT_EQ(error_of([&] { read_gltf(bad, "e.glb"); }),
-            fmt::format("e.glb: byte 8: the GLB header declares {} bytes, but the file has {}", glb.size(), glb.size() + 4));
+  EXPECT_EQ(
+      error_of([&] { read_gltf(bad, "e.glb"); }),
+      fmt::format("e.glb: byte 8: the GLB header declares {} bytes, but the file has {}", glb.size(), glb.size() + 4));
   bad = glb + "\x04\0\0\0";  // a third chunk header cut short
   std::memcpy(bad.data() + 8, std::array<std::uint32_t, 1>{std::uint32_t(bad.size())}.data(), 4);
-  EXPECT_EQ(error_of([&] { read_gltf(bad, "e.glb"); }), fmt::format("e.glb: byte {}: the file ends inside a chunk header", glb.size()));
+  EXPECT_EQ(error_of([&] { read_gltf(bad, "e.glb"); }),
+            fmt::format("e.glb: byte {}: the file ends inside a chunk header", glb.size()));
   bad = glb;
   const std::uint32_t json_length = u32_at(glb, 12);
   std::memcpy(bad.data() + 12, std::array<std::uint32_t, 1>{json_length + 1000}.data(), 4);
   EXPECT_EQ(error_of([&] { read_gltf(bad, "e.glb"); }),
-            fmt::format("e.glb: byte 12: chunk 0 declares {} bytes, but only {} follow its header", json_length + 1000, glb.size() - 20));
+            fmt::format("e.glb: byte 12: chunk 0 declares {} bytes, but only {} follow its header", json_length + 1000,
+                        glb.size() - 20));
   std::memcpy(bad.data() + 12, std::array<std::uint32_t, 1>{json_length - 2}.data(), 4);
-  EXPECT_EQ(error_of([&] { read_gltf(bad, "e.glb"); }), fmt::format("e.glb: byte 12: chunk 0 has {} bytes, not a multiple of 4", json_length - 2));
+  EXPECT_EQ(error_of([&] { read_gltf(bad, "e.glb"); }),
+            fmt::format("e.glb: byte 12: chunk 0 has {} bytes, not a multiple of 4", json_length - 2));
   bad = glb;
   std::memcpy(bad.data() + 16, std::array<std::uint32_t, 1>{0x004E4942}.data(), 4);
-  EXPECT_EQ(error_of([&] { read_gltf(bad, "e.glb"); }), "e.glb: byte 16: the first chunk has type 0x004E4942; it must be JSON (0x4E4F534A)");
+  EXPECT_EQ(error_of([&] { read_gltf(bad, "e.glb"); }),
+            "e.glb: byte 16: the first chunk has type 0x004E4942; it must be JSON (0x4E4F534A)");
   bad = glb;
   std::memcpy(bad.data() + 20 + json_length + 4, std::array<std::uint32_t, 1>{0x12345678}.data(), 4);
-  EXPECT_EQ(error_of([&] { read_gltf(bad, "e.glb"); }),
-            fmt::format("e.glb: byte {}: the second chunk has type 0x12345678; normalkit expects BIN (0x004E4942) there", 24 + json_length));
+  EXPECT_EQ(
+      error_of([&] { read_gltf(bad, "e.glb"); }),
+      fmt::format("e.glb: byte {}: the second chunk has type 0x12345678; normalkit expects BIN (0x004E4942) there",
+                  24 + json_length));
 }
 
 TEST(GltfErrors, JsonAndBuffers) {
   EXPECT_EQ(error_of([] { read_gltf("{\"asset\": ", "e.gltf"); }).rfind("e.gltf: invalid glTF: ", 0), 0u);
-  const std::string missing_bin = R"({"asset": {"version": "2.0"}, "buffers": [{"byteLength": 36, "uri": "missing.bin"}]})";
+  const std::string missing_bin =
+      R"({"asset": {"version": "2.0"}, "buffers": [{"byteLength": 36, "uri": "missing.bin"}]})";
   const std::filesystem::path dir = test::temp_dir("gltf-missing");
   EXPECT_EQ(error_of([&] { read_gltf(missing_bin, "e.gltf", dir); }),
             fmt::format("e.gltf: external file '{}' does not exist", (dir / "missing.bin").string()));
@@ -721,35 +793,49 @@ TEST(GltfErrors, JsonAndBuffers) {
 
 TEST(GltfErrors, RequiredExtension) {
   std::string json = triangle_json(float_positions);
-  json.insert(1, R"("extensionsRequired": ["KHR_draco_mesh_compression"], "extensionsUsed": ["KHR_draco_mesh_compression"], )");
-  EXPECT_EQ(read_error(json), "e.glb: the document requires KHR_draco_mesh_compression, which normalkit does not decode");
+  json.insert(
+      1, R"("extensionsRequired": ["KHR_draco_mesh_compression"], "extensionsUsed": ["KHR_draco_mesh_compression"], )");
+  EXPECT_EQ(read_error(json),
+            "e.glb: the document requires KHR_draco_mesh_compression, which normalkit does not decode");
 }
 
 TEST(GltfErrors, Accessors) {
   EXPECT_EQ(read_error(triangle_json(R"({"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3"})")),
-            "e.glb: mesh 0 primitive 0: POSITION accessor 0: 4 elements of 12 bytes, 12 bytes apart from byte 0, need 48 bytes, but "
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0: 4 elements of 12 bytes, 12 bytes apart from byte 0, need "
+            "48 bytes, but "
             "bufferView 0 has 36");
-  EXPECT_EQ(read_error(triangle_json(R"({"bufferView": 0, "byteOffset": 4, "componentType": 5126, "count": 3, "type": "VEC3"})")),
-            "e.glb: mesh 0 primitive 0: POSITION accessor 0: 3 elements of 12 bytes, 12 bytes apart from byte 4, need 40 bytes, but "
+  EXPECT_EQ(read_error(triangle_json(
+                R"({"bufferView": 0, "byteOffset": 4, "componentType": 5126, "count": 3, "type": "VEC3"})")),
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0: 3 elements of 12 bytes, 12 bytes apart from byte 4, need "
+            "40 bytes, but "
             "bufferView 0 has 36");
   EXPECT_EQ(read_error(triangle_json(R"({"bufferView": 3, "componentType": 5126, "count": 3, "type": "VEC3"})")),
             "e.glb: mesh 0 primitive 0: POSITION accessor 0: bufferView 3 does not exist (the document has 1)");
   const std::string view = R"({"buffer": 0, "byteLength": 36})";
   std::string json = triangle_json(float_positions);
   json.replace(json.find(view), view.size(), R"({"buffer": 0, "byteLength": 36, "byteOffset": 8})");
-  EXPECT_EQ(read_error(json), "e.glb: mesh 0 primitive 0: POSITION accessor 0: bufferView 0 covers bytes 8..44 of buffer 0, which has 36 bytes");
+  EXPECT_EQ(read_error(json),
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0: bufferView 0 covers bytes 8..44 of buffer 0, which has 36 "
+            "bytes");
   json = triangle_json(float_positions);
   json.replace(json.find(view), view.size(), R"({"buffer": 0, "byteLength": 36, "byteStride": 8})");
-  EXPECT_EQ(read_error(json), "e.glb: mesh 0 primitive 0: POSITION accessor 0: bufferView 0 has byteStride 8, less than the 12 bytes of one element");
-  EXPECT_EQ(read_error(triangle_json(R"({"bufferView": 0, "componentType": 5122, "count": 3, "type": "VEC3"})")),
-            "e.glb: mesh 0 primitive 0: POSITION accessor 0 has component type SHORT; normalkit reads float positions only "
-            "(KHR_mesh_quantization is not supported)");
+  EXPECT_EQ(read_error(json),
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0: bufferView 0 has byteStride 8, less than the 12 bytes of "
+            "one element");
+  EXPECT_EQ(
+      read_error(triangle_json(R"({"bufferView": 0, "componentType": 5122, "count": 3, "type": "VEC3"})")),
+      "e.glb: mesh 0 primitive 0: POSITION accessor 0 has component type SHORT; normalkit reads float positions only "
+      "(KHR_mesh_quantization is not supported)");
   EXPECT_EQ(read_error(triangle_json(R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC2"})")),
             "e.glb: mesh 0 primitive 0: POSITION accessor 0 has type VEC2, expected VEC3");
-  EXPECT_EQ(read_error(triangle_json(R"({"componentType": 5126, "count": 100000, "type": "VEC3"})")),
-            fmt::format("e.glb: mesh 0 primitive 0: POSITION accessor 0: 100000 elements without a bufferView are more than normalkit "
-                        "accepts for this input ({}: one per byte of the file and its buffers)",
-                        make_glb(triangle_json(R"({"componentType": 5126, "count": 100000, "type": "VEC3"})"), triangle_bin()).size() + 36));
+  EXPECT_EQ(
+      read_error(triangle_json(R"({"componentType": 5126, "count": 100000, "type": "VEC3"})")),
+      fmt::format("e.glb: mesh 0 primitive 0: POSITION accessor 0: 100000 elements without a bufferView are more than "
+                  "normalkit "
+                  "accepts for this input ({}: one per byte of the file and its buffers)",
+                  make_glb(triangle_json(R"({"componentType": 5126, "count": 100000, "type": "VEC3"})"), triangle_bin())
+                          .size() +
+                      36));
   EXPECT_EQ(read_error(triangle_json(float_positions), triangle_bin(INFINITY)),
             "e.glb: mesh 0 primitive 0: POSITION of vertex 2 is not finite (inf, 1, 0)");
 }
@@ -760,36 +846,46 @@ TEST(GltfErrors, Sparse) {
   bin[0] = 9;
   const std::string sparse = R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
     "sparse": {"count": 1, "indices": {"bufferView": 0, "componentType": 5121}, "values": {"bufferView": 0, "byteOffset": 24}}})";
-  EXPECT_EQ(read_error(triangle_json(sparse), bin), "e.glb: mesh 0 primitive 0: POSITION accessor 0: sparse index 0 is 9, but the accessor has 3 elements");
+  EXPECT_EQ(read_error(triangle_json(sparse), bin),
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0: sparse index 0 is 9, but the accessor has 3 elements");
   const std::string too_many = R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
     "sparse": {"count": 4, "indices": {"bufferView": 0, "componentType": 5121}, "values": {"bufferView": 0}}})";
-  EXPECT_EQ(read_error(triangle_json(too_many)), "e.glb: mesh 0 primitive 0: POSITION accessor 0: sparse count 4 is more than the accessor's 3 elements");
+  EXPECT_EQ(read_error(triangle_json(too_many)),
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0: sparse count 4 is more than the accessor's 3 elements");
   const std::string float_indices = R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
     "sparse": {"count": 1, "indices": {"bufferView": 0, "componentType": 5126}, "values": {"bufferView": 0}}})";
   EXPECT_EQ(read_error(triangle_json(float_indices)),
-            "e.glb: mesh 0 primitive 0: POSITION accessor 0: sparse indices have component type FLOAT; they must be UNSIGNED_BYTE, "
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0: sparse indices have component type FLOAT; they must be "
+            "UNSIGNED_BYTE, "
             "UNSIGNED_SHORT or UNSIGNED_INT");
   const std::string values_outside = R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
     "sparse": {"count": 1, "indices": {"bufferView": 0, "componentType": 5121}, "values": {"bufferView": 0, "byteOffset": 28}}})";
   EXPECT_EQ(read_error(triangle_json(values_outside)),
-            "e.glb: mesh 0 primitive 0: POSITION accessor 0 sparse values: 1 elements of 12 bytes, 12 bytes apart from byte 28, need "
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0 sparse values: 1 elements of 12 bytes, 12 bytes apart from "
+            "byte 28, need "
             "40 bytes, but bufferView 0 has 36");
 }
 
 TEST(GltfErrors, PrimitivesAndIndices) {
-  EXPECT_EQ(read_error(triangle_json(float_positions, "", R"("NORMAL": 0)")), "e.glb: mesh 0 primitive 0 has no POSITION attribute");
+  EXPECT_EQ(read_error(triangle_json(float_positions, "", R"("NORMAL": 0)")),
+            "e.glb: mesh 0 primitive 0 has no POSITION attribute");
   EXPECT_EQ(read_error(triangle_json(float_positions, "", R"("POSITION": 0, "NORMAL": 9)")),
             "e.glb: mesh 0 primitive 0: NORMAL refers to accessor 9, but the document has 1");
-  EXPECT_EQ(read_error(triangle_json(float_positions, R"(, {"bufferView": 0, "componentType": 5126, "count": 2, "type": "VEC3"})",
+  EXPECT_EQ(read_error(triangle_json(float_positions,
+                                     R"(, {"bufferView": 0, "componentType": 5126, "count": 2, "type": "VEC3"})",
                                      R"("POSITION": 0, "NORMAL": 1)")),
             "e.glb: mesh 0 primitive 0: attribute NORMAL (accessor 1) has 2 elements, but POSITION has 3");
-  EXPECT_EQ(read_error(triangle_json(float_positions, R"(, {"bufferView": 0, "componentType": 5123, "count": 3, "type": "VEC3"})",
-                                     R"("POSITION": 0, "NORMAL": 1)")),
-            "e.glb: mesh 0 primitive 0: NORMAL accessor 1 is UNSIGNED_SHORT VEC3; normalkit reads float VEC3 normals only "
-            "(KHR_mesh_quantization is not supported)");
-  EXPECT_EQ(read_error(triangle_json(float_positions, R"(, {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"})",
+  EXPECT_EQ(
+      read_error(triangle_json(float_positions,
+                               R"(, {"bufferView": 0, "componentType": 5123, "count": 3, "type": "VEC3"})",
+                               R"("POSITION": 0, "NORMAL": 1)")),
+      "e.glb: mesh 0 primitive 0: NORMAL accessor 1 is UNSIGNED_SHORT VEC3; normalkit reads float VEC3 normals only "
+      "(KHR_mesh_quantization is not supported)");
+  EXPECT_EQ(read_error(triangle_json(float_positions,
+                                     R"(, {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"})",
                                      R"("POSITION": 0, "TEXCOORD_0": 1)")),
-            "e.glb: mesh 0 primitive 0: TEXCOORD_0 is FLOAT VEC3; glTF texcoords are VEC2 of FLOAT or normalized UNSIGNED_BYTE / "
+            "e.glb: mesh 0 primitive 0: TEXCOORD_0 is FLOAT VEC3; glTF texcoords are VEC2 of FLOAT or normalized "
+            "UNSIGNED_BYTE / "
             "UNSIGNED_SHORT");
   // Index 7 in a u16 index accessor over bytes 0..6 of the buffer.
   std::string bin = triangle_bin();
@@ -798,13 +894,17 @@ TEST(GltfErrors, PrimitivesAndIndices) {
   std::memcpy(with_indices.data(), indices, 6);
   const std::string index_accessor = R"(, {"bufferView": 0, "componentType": 5123, "count": 3, "type": "SCALAR"})";
   // The positions read the same bytes: x of vertex 0 becomes a tiny subnormal, which is finite.
-  EXPECT_EQ(read_error(triangle_json(float_positions, index_accessor, R"("POSITION": 0)", R"(, "indices": 1)"), with_indices),
-            "e.glb: mesh 0 primitive 0: index 2 of accessor 1 is 7, but the primitive has 3 vertices");
-  EXPECT_EQ(read_error(triangle_json(float_positions, R"(, {"bufferView": 0, "componentType": 5126, "count": 3, "type": "SCALAR"})",
+  EXPECT_EQ(
+      read_error(triangle_json(float_positions, index_accessor, R"("POSITION": 0)", R"(, "indices": 1)"), with_indices),
+      "e.glb: mesh 0 primitive 0: index 2 of accessor 1 is 7, but the primitive has 3 vertices");
+  EXPECT_EQ(read_error(triangle_json(float_positions,
+                                     R"(, {"bufferView": 0, "componentType": 5126, "count": 3, "type": "SCALAR"})",
                                      R"("POSITION": 0)", R"(, "indices": 1)")),
-            "e.glb: mesh 0 primitive 0: indices accessor 1 has component type FLOAT; indices are UNSIGNED_BYTE, UNSIGNED_SHORT or "
+            "e.glb: mesh 0 primitive 0: indices accessor 1 has component type FLOAT; indices are UNSIGNED_BYTE, "
+            "UNSIGNED_SHORT or "
             "UNSIGNED_INT");
-  EXPECT_EQ(read_error(triangle_json(float_positions, R"(, {"bufferView": 0, "componentType": 5125, "count": 3, "type": "VEC3"})",
+  EXPECT_EQ(read_error(triangle_json(float_positions,
+                                     R"(, {"bufferView": 0, "componentType": 5125, "count": 3, "type": "VEC3"})",
                                      R"("POSITION": 0)", R"(, "indices": 1)")),
             "e.glb: mesh 0 primitive 0: indices accessor 1 has type VEC3, expected SCALAR");
   EXPECT_EQ(read_error(triangle_json(float_positions, "", R"("POSITION": 0)", R"(, "indices": 4)")),
@@ -815,10 +915,13 @@ TEST(GltfErrors, Writer) {
   const std::filesystem::path dir = test::temp_dir("gltf-write-errors");
   const std::string out = (dir / "out.glb").string();
   const auto write_error = [&](const Mesh& mesh) { return error_of([&] { write_mesh(out, mesh); }); };
-  EXPECT_EQ(write_error(Mesh{}), out + ": write_gltf: the mesh has no vertices; a glTF accessor needs at least one element");
+  EXPECT_EQ(write_error(Mesh{}),
+            out + ": write_gltf: the mesh has no vertices; a glTF accessor needs at least one element");
   Mesh corners = read_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n", "t.obj");
-  EXPECT_EQ(write_error(corners), out + ": write_gltf: the mesh has per-corner normals (normal_indices), but glTF stores one normal per "
-                                        "vertex: split vertices first (nk::split_vertices) so that each vertex has one normal");
+  EXPECT_EQ(write_error(corners),
+            out +
+                ": write_gltf: the mesh has per-corner normals (normal_indices), but glTF stores one normal per "
+                "vertex: split vertices first (nk::split_vertices) so that each vertex has one normal");
   corners.normal_indices.clear();
   corners.normals.push_back({0, 0, 1});
   EXPECT_EQ(write_error(corners), out + ": write_gltf: the mesh has 2 normals for 3 vertices");
@@ -829,27 +932,36 @@ TEST(GltfErrors, Writer) {
   const Mesh hand = read_gltf(hand_built_glb(), "hand.glb");
   Mesh no_property = hand;
   no_property.face_properties.clear();
-  EXPECT_EQ(write_error(no_property), out + ": write_gltf: the mesh was read from glTF but has no face property 'gltf_primitive', which "
-                                            "says the glTF primitive of each face");
+  EXPECT_EQ(write_error(no_property),
+            out +
+                ": write_gltf: the mesh was read from glTF but has no face property 'gltf_primitive', which "
+                "says the glTF primitive of each face");
   Mesh bad_value = hand;
   bad_value.face_properties[0].values[3] = 7;
-  EXPECT_EQ(write_error(bad_value), out + ": write_gltf: face 3 has gltf_primitive 7, but the glTF document has 4 triangle primitives");
+  EXPECT_EQ(write_error(bad_value),
+            out + ": write_gltf: face 3 has gltf_primitive 7, but the glTF document has 4 triangle primitives");
   Mesh short_property = hand;
   short_property.face_properties[0].values.pop_back();
-  EXPECT_EQ(write_error(short_property), out + ": write_gltf: face property 'gltf_primitive' has 6 values, but the mesh has 7 faces");
+  EXPECT_EQ(write_error(short_property),
+            out + ": write_gltf: face property 'gltf_primitive' has 6 values, but the mesh has 7 faces");
   Mesh empty_primitive = hand;
   empty_primitive.face_properties[0].values[2] = 0;
   empty_primitive.face_properties[0].values[3] = 0;
-  EXPECT_EQ(write_error(empty_primitive), out + ": write_gltf: no face belongs to glTF primitive 1 (mesh 0 primitive 1); a glTF primitive "
-                                                "needs at least one triangle");
+  EXPECT_EQ(write_error(empty_primitive),
+            out +
+                ": write_gltf: no face belongs to glTF primitive 1 (mesh 0 primitive 1); a glTF primitive "
+                "needs at least one triangle");
   Mesh big_color = hand;
   for (Property& p : big_color.vertex_properties)
     if (p.name == "COLOR_0.x") p.values[12] = 300;
-  EXPECT_EQ(write_error(big_color), out + ": write_gltf: mesh 0 primitive 4 COLOR_0 (vertex property COLOR_0.x...): value 300 of element 0 "
-                                          "does not fit UNSIGNED_BYTE");
+  EXPECT_EQ(write_error(big_color),
+            out +
+                ": write_gltf: mesh 0 primitive 4 COLOR_0 (vertex property COLOR_0.x...): value 300 of element 0 "
+                "does not fit UNSIGNED_BYTE");
   Mesh short_column = hand;
   short_column.vertex_properties[0].values.pop_back();
-  EXPECT_EQ(write_error(short_column), out + ": write_gltf: vertex property '" + short_column.vertex_properties[0].name +
+  EXPECT_EQ(write_error(short_column), out + ": write_gltf: vertex property '" +
+                                           short_column.vertex_properties[0].name +
                                            "' does not hold one value per vertex (14 values, 15 vertices)");
   // Failed writes leave nothing behind.
   EXPECT_TRUE(std::filesystem::is_empty(dir));
@@ -884,26 +996,33 @@ TEST(GltfErrors, MoreContainerAndAccessorCases) {
 
   const std::string zero_sparse = R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
     "sparse": {"count": 0, "indices": {"bufferView": 0, "componentType": 5121}, "values": {"bufferView": 0}}})";
-  EXPECT_EQ(read_error(triangle_json(zero_sparse)), "e.glb: mesh 0 primitive 0: POSITION accessor 0: sparse count 0 is not positive");
+  EXPECT_EQ(read_error(triangle_json(zero_sparse)),
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0: sparse count 0 is not positive");
   const std::string negative_offset = R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
     "sparse": {"count": 1, "indices": {"bufferView": 0, "byteOffset": -4, "componentType": 5121}, "values": {"bufferView": 0}}})";
-  EXPECT_EQ(read_error(triangle_json(negative_offset)), "e.glb: mesh 0 primitive 0: POSITION accessor 0: sparse byteOffset is negative");
+  EXPECT_EQ(read_error(triangle_json(negative_offset)),
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0: sparse byteOffset is negative");
   // INT (5124) is a tinygltf constant but no glTF 2.0 component type (3.6.2.2).
-  EXPECT_EQ(read_error(triangle_json(float_positions, R"(, {"bufferView": 0, "componentType": 5124, "count": 3, "type": "SCALAR"})",
+  EXPECT_EQ(read_error(triangle_json(float_positions,
+                                     R"(, {"bufferView": 0, "componentType": 5124, "count": 3, "type": "SCALAR"})",
                                      R"("POSITION": 0, "_ID": 1)")),
             "e.glb: mesh 0 primitive 0: _ID accessor 1: component type 5124 is not a glTF component type");
   const std::string view = R"({"buffer": 0, "byteLength": 36})";
   std::string json = triangle_json(float_positions);
   json.replace(json.find(view), view.size(), R"({"buffer": 2, "byteLength": 36})");
-  EXPECT_EQ(read_error(json), "e.glb: mesh 0 primitive 0: POSITION accessor 0: bufferView 0 refers to buffer 2, but the document has 1 buffers");
+  EXPECT_EQ(read_error(json),
+            "e.glb: mesh 0 primitive 0: POSITION accessor 0: bufferView 0 refers to buffer 2, but the document has 1 "
+            "buffers");
 }
 
 TEST(GltfErrors, WriterTexcoords) {
   const std::string out = (test::temp_dir("gltf-write-uv") / "out.glb").string();
   Mesh mesh = read_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n", "t.obj");
   EXPECT_EQ(error_of([&] { write_mesh(out, mesh); }),
-            out + ": write_gltf: the mesh has per-corner texcoords (texcoord_indices), but glTF stores one texcoord per vertex: split "
-                  "vertices first (nk::split_vertices)");
+            out +
+                ": write_gltf: the mesh has per-corner texcoords (texcoord_indices), but glTF stores one texcoord per "
+                "vertex: split "
+                "vertices first (nk::split_vertices)");
   mesh.texcoord_indices.clear();
   EXPECT_EQ(error_of([&] { write_mesh(out, mesh); }), out + ": write_gltf: the mesh has 1 texcoords for 3 vertices");
 }
@@ -933,8 +1052,9 @@ std::string base64_of(const std::string& bytes) {
 TEST(GltfRoundTrip, DataUriImageAndBufferSurvive) {
   const std::string image_uri = "data:image/png;base64," + base64_of("\x89PNG not really an image");
   std::string json = triangle_json(float_positions);
-  json.replace(json.find(R"({"byteLength": 36})"), 18,
-               R"({"byteLength": 36, "uri": "data:application/octet-stream;base64,)" + base64_of(triangle_bin()) + R"("})");
+  json.replace(
+      json.find(R"({"byteLength": 36})"), 18,
+      R"({"byteLength": 36, "uri": "data:application/octet-stream;base64,)" + base64_of(triangle_bin()) + R"("})");
   json.insert(1, R"("images": [{"uri": ")" + image_uri + R"(", "name": "fake"}], "textures": [{"source": 0}], )");
   const Mesh mesh = read_gltf(json, "uri.gltf");
   ASSERT_EQ(mesh.vertex_count(), 3u);

@@ -14,8 +14,12 @@ namespace {
 
 using nk::test::error_of;
 
-std::string obj_error(const std::string& text) { return error_of([&] { read_obj(text, "test.obj"); }); }
-std::string off_error(const std::string& text) { return error_of([&] { read_off(text, "test.off"); }); }
+std::string obj_error(const std::string& text) {
+  return error_of([&] { read_obj(text, "test.obj"); });
+}
+std::string off_error(const std::string& text) {
+  return error_of([&] { read_off(text, "test.off"); });
+}
 
 const std::string triangle = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";  // lines 1-3
 
@@ -51,8 +55,9 @@ TEST(ObjErrors, FacesNeedThreeCorners) {
 }
 
 TEST(ObjErrors, IndexZeroAndOutOfRange) {
-  EXPECT_EQ(obj_error(triangle + "f 1 2 3\nf 1 0 2\n"),
-            "test.obj:5: face 1, corner 1: vertex index 0 is invalid: OBJ indices start at 1 (negative ones count back)");
+  EXPECT_EQ(
+      obj_error(triangle + "f 1 2 3\nf 1 0 2\n"),
+      "test.obj:5: face 1, corner 1: vertex index 0 is invalid: OBJ indices start at 1 (negative ones count back)");
   EXPECT_EQ(obj_error(triangle + "f 1 2 4\n"),
             "test.obj:4: face 0, corner 2: vertex index 4 is out of range: 3 vertices are defined before this line");
   EXPECT_EQ(obj_error(triangle + "f -1 -2 -4\n"),
@@ -66,9 +71,10 @@ TEST(ObjErrors, IndexZeroAndOutOfRange) {
   EXPECT_EQ(obj_error(triangle + "vt 0 0\nf 1/1 2/2 3/1\n"),
             "test.obj:5: face 0, corner 1: texture coordinate index 2 is out of range: 1 texture coordinate is defined "
             "before this line");
-  EXPECT_EQ(obj_error(triangle + "vt 0 0\nf 1/1 2/0 3/1\n"),
-            "test.obj:5: face 0, corner 1: texture coordinate index 0 is invalid: OBJ indices start at 1 (negative ones "
-            "count back)");
+  EXPECT_EQ(
+      obj_error(triangle + "vt 0 0\nf 1/1 2/0 3/1\n"),
+      "test.obj:5: face 0, corner 1: texture coordinate index 0 is invalid: OBJ indices start at 1 (negative ones "
+      "count back)");
   EXPECT_EQ(obj_error(triangle + "vn 0 0 1\nf 1//1 2//1 3//9\n"),
             "test.obj:5: face 0, corner 2: normal index 9 is out of range: 1 normal is defined before this line");
   EXPECT_EQ(obj_error(triangle + "f 1//1 2//1 3//1\n"),
@@ -115,22 +121,27 @@ TEST(ObjErrors, KeptStatementsAreChecked) {
   EXPECT_EQ(obj_error(triangle + "l 1 x\n"), "test.obj:4: 'x' is not a vertex reference of l");
   EXPECT_EQ(obj_error(triangle + "p 1/1\n"), "test.obj:4: '1/1' is not a vertex reference of p");
   EXPECT_EQ(obj_error(triangle + "l\n"), "test.obj:4: l needs at least one vertex");
-  EXPECT_EQ(obj_error(triangle + "\x01\x02\xff junk\n"), "test.obj:4: '?" "?" "?' is not an OBJ statement");
+  EXPECT_EQ(obj_error(triangle + "\x01\x02\xff junk\n"),
+            "test.obj:4: '?"
+            "?"
+            "?' is not an OBJ statement");
   EXPECT_EQ(obj_error(triangle + "v-1 0 0\n"), "test.obj:4: 'v-1' is not an OBJ statement");
 }
 
 TEST(ObjErrors, EmptyFilesAndFilesWithoutVertices) {
   EXPECT_EQ(obj_error(""), "test.obj:1: the file is empty");
   EXPECT_EQ(obj_error(" \n\t\r\n"), "test.obj:1: the file is empty");
-  EXPECT_EQ(obj_error("# only a comment\nmtllib a.mtl\n\n"), "test.obj:3: the file holds no vertices (no 'v' statement)");
+  EXPECT_EQ(obj_error("# only a comment\nmtllib a.mtl\n\n"),
+            "test.obj:3: the file holds no vertices (no 'v' statement)");
   EXPECT_EQ(obj_error("vn 0 0 1\n"), "test.obj:1: the file holds no vertices (no 'v' statement)");
 }
 
 TEST(ObjErrors, ErrorsNameTheFirstLineOfAContinuedStatement) {
   EXPECT_EQ(obj_error(triangle + "f 1 \\\n 2 \\\n 9\n"),
             "test.obj:4: face 0, corner 2: vertex index 9 is out of range: 3 vertices are defined before this line");
-  EXPECT_EQ(obj_error(triangle + "f 1 \\\n 2 \\\n 3\nf 1 2 0\n"),
-            "test.obj:7: face 1, corner 2: vertex index 0 is invalid: OBJ indices start at 1 (negative ones count back)");
+  EXPECT_EQ(
+      obj_error(triangle + "f 1 \\\n 2 \\\n 3\nf 1 2 0\n"),
+      "test.obj:7: face 1, corner 2: vertex index 0 is invalid: OBJ indices start at 1 (negative ones count back)");
 }
 
 TEST(ObjMalformedFiles, OutOfRangeIndexNamesItsLine) {
@@ -165,7 +176,8 @@ TEST(OffErrors, Header) {
   EXPECT_EQ(off_error("XOFF\n3 1 0\n"), "test.off:1: not an OFF file: unknown prefix in the keyword 'XOFF'");
   EXPECT_EQ(off_error("OFFX\n3 1 0\n"), "test.off:1: the vertex count 'X' is not a non-negative integer");
   EXPECT_EQ(off_error("4OFF\n3 1 0\n"), "test.off:1: 4OFF (four-dimensional vertices) is not supported");
-  EXPECT_EQ(off_error("nOFF\n2\n3 1 0\n"), "test.off:2: nOFF with dimension 2 is not supported; normalkit reads 3D vertices");
+  EXPECT_EQ(off_error("nOFF\n2\n3 1 0\n"),
+            "test.off:2: nOFF with dimension 2 is not supported; normalkit reads 3D vertices");
   EXPECT_EQ(off_error("OFF\n"), "test.off:1: the file ends before the vertex count");
   EXPECT_EQ(off_error("OFF\n3\n"), "test.off:2: the file ends before the face count");
   EXPECT_EQ(off_error("OFF\n-3 1 0\n"), "test.off:2: the vertex count '-3' is not a non-negative integer");
@@ -194,7 +206,8 @@ TEST(OffErrors, TruncatedFiles) {
 TEST(OffErrors, VertexLines) {
   EXPECT_EQ(off_error("OFF\n3 1 0\n0.0000 0.0000\n1 0 0\n0 1 0\n3 0 1 2\n"),
             "test.off:3: vertex 0 has 2 numbers; expected x y z");
-  EXPECT_EQ(off_error("OFF\n3 1 0\n0 0 0\n1 0 0 0\n0 1 0\n3 0 1 2\n"), "test.off:4: vertex 1 has 4 numbers; expected x y z");
+  EXPECT_EQ(off_error("OFF\n3 1 0\n0 0 0\n1 0 0 0\n0 1 0\n3 0 1 2\n"),
+            "test.off:4: vertex 1 has 4 numbers; expected x y z");
   EXPECT_EQ(off_error("COFF\n3 1 0\n0 0 0 1 1\n1 0 0 1 1 1\n0 1 0 1 1 1\n3 0 1 2\n"),
             "test.off:3: vertex 0 has 5 numbers; expected x y z r g b [a]");
   EXPECT_EQ(off_error("COFF\n3 1 0\n0 0 0 1 1 1 1 1\n1 0 0 1 1 1\n0 1 0 1 1 1\n3 0 1 2\n"),
@@ -204,7 +217,8 @@ TEST(OffErrors, VertexLines) {
   EXPECT_EQ(off_error("STCNOFF\n3 1 0\n0 0 0 0 0 1 1 1 1 0\n1 0 0 0 0 1 1 1 1 0 0\n0 1 0 0 0 1 1 1 1 0 0\n3 0 1 2\n"),
             "test.off:3: vertex 0 has 10 numbers; expected x y z nx ny nz r g b [a] s t");
   EXPECT_EQ(off_error("OFF\n3 1 0\n0.0000 0.0000 abc\n1 0 0\n0 1 0\n3 0 1 2\n"), "test.off:3: 'abc' is not a number");
-  EXPECT_EQ(off_error("OFF\n3 1 0\n0.0000 0.0000 0\n1 nan 0\n0 1 0\n3 0 1 2\n"), "test.off:4: 'nan' is not a finite number");
+  EXPECT_EQ(off_error("OFF\n3 1 0\n0.0000 0.0000 0\n1 nan 0\n0 1 0\n3 0 1 2\n"),
+            "test.off:4: 'nan' is not a finite number");
   EXPECT_EQ(off_error("OFF\n3 1 0\n0.0000 0.0000 0\n1 0 0\n0 1 1e39\n3 0 1 2\n"),
             "test.off:5: '1e39' is not a finite number");
   EXPECT_EQ(off_error("COFF\n3 1 0\n0 0 0 1 inf 1\n1 0 0 1 1 1\n0 1 0 1 1 1\n3 0 1 2\n"),
@@ -214,33 +228,41 @@ TEST(OffErrors, VertexLines) {
 TEST(OffErrors, FaceLines) {
   const std::string header = "OFF\n3 1 0\n" + off_vertices;  // the face is on line 6
   EXPECT_EQ(off_error(header + "2 0 1\n"), "test.off:6: face 0 has 2 corners; a face needs at least 3");
-  EXPECT_EQ(off_error(header + "3 0 1 3\n"), "test.off:6: face 0, corner 2: vertex index 3 is out of range: there are 3 vertices");
+  EXPECT_EQ(off_error(header + "3 0 1 3\n"),
+            "test.off:6: face 0, corner 2: vertex index 3 is out of range: there are 3 vertices");
   EXPECT_EQ(off_error(header + "3 0 -1 2\n"), "test.off:6: face 0, corner 1: '-1' is not a vertex index");
   EXPECT_EQ(off_error(header + "3 0 1.0 2\n"), "test.off:6: face 0, corner 1: '1.0' is not a vertex index");
-  EXPECT_EQ(off_error(header + "4 0 1 2\n"), "test.off:6: face 0 declares 4 corners but lists 3 numbers after the count");
+  EXPECT_EQ(off_error(header + "4 0 1 2\n"),
+            "test.off:6: face 0 declares 4 corners but lists 3 numbers after the count");
   EXPECT_EQ(off_error(header + "99999999999 0 1 2\n"),
             "test.off:6: face 0 declares 99999999999 corners but lists 3 numbers after the count");
   EXPECT_EQ(off_error(header + "x 0 1 2\n"), "test.off:6: face 0: the corner count 'x' is not a non-negative integer");
-  EXPECT_EQ(off_error(header + "3 0 1 2 1 1\n"),
-            "test.off:6: face 0 has 2 numbers after its corners; a face colour is 1 (colormap index), 3 or 4 (r g b [a])");
-  EXPECT_EQ(off_error(header + "3 0 1 2 1 1 1 1 1\n"),
-            "test.off:6: face 0 has 5 numbers after its corners; a face colour is 1 (colormap index), 3 or 4 (r g b [a])");
-  EXPECT_EQ(off_error(header + "3 0 1 2 -5\n"), "test.off:6: face 0: the colormap index '-5' is not a non-negative integer");
+  EXPECT_EQ(
+      off_error(header + "3 0 1 2 1 1\n"),
+      "test.off:6: face 0 has 2 numbers after its corners; a face colour is 1 (colormap index), 3 or 4 (r g b [a])");
+  EXPECT_EQ(
+      off_error(header + "3 0 1 2 1 1 1 1 1\n"),
+      "test.off:6: face 0 has 5 numbers after its corners; a face colour is 1 (colormap index), 3 or 4 (r g b [a])");
+  EXPECT_EQ(off_error(header + "3 0 1 2 -5\n"),
+            "test.off:6: face 0: the colormap index '-5' is not a non-negative integer");
   EXPECT_EQ(off_error(header + "3 0 1 2 1 nan 0\n"), "test.off:6: 'nan' is not a finite number");
-  EXPECT_EQ(off_error(header + "3 0 1 2\n0 0 0\n"), "test.off:7: unexpected data: the header declares 3 vertices and 1 faces");
+  EXPECT_EQ(off_error(header + "3 0 1 2\n0 0 0\n"),
+            "test.off:7: unexpected data: the header declares 3 vertices and 1 faces");
 }
 
 TEST(OffMalformedFiles, HeaderDeclaringFarMoreThanTheFileHolds) {
   NK_REQUIRE_DATA("malformed/OutOfMemory.off");
   const std::string path = test::shared_data("malformed/OutOfMemory.off").string();
-  EXPECT_EQ(error_of([&] { read_mesh(path); }),
-            path + ":2: the header declares 353535235358 vertices and 6 faces, but the 288 bytes after it cannot hold them");
+  EXPECT_EQ(
+      error_of([&] { read_mesh(path); }),
+      path + ":2: the header declares 353535235358 vertices and 6 faces, but the 288 bytes after it cannot hold them");
 }
 
 TEST(OffMalformedFiles, EmptyFile) {
   NK_REQUIRE_DATA("malformed/empty.off");
   const std::string path = test::shared_data("malformed/empty.off").string();
-  EXPECT_EQ(error_of([&] { read_mesh(path); }), path + ":1: the file is empty; an OFF file starts with the keyword OFF");
+  EXPECT_EQ(error_of([&] { read_mesh(path); }),
+            path + ":1: the file is empty; an OFF file starts with the keyword OFF");
 }
 
 }  // namespace

@@ -49,23 +49,30 @@ using nk::test::error_of;
 
 // ---- field-by-field mesh comparison, floats bit for bit
 
-std::string show(const Vec3& v) { return "(" + std::to_string(v.x) + ", " + std::to_string(v.y) + ", " + std::to_string(v.z) + ")"; }
+std::string show(const Vec3& v) {
+  return "(" + std::to_string(v.x) + ", " + std::to_string(v.y) + ", " + std::to_string(v.z) + ")";
+}
 std::string show(const Vec2& v) { return "(" + std::to_string(v.x) + ", " + std::to_string(v.y) + ")"; }
 std::string show(const std::string& s) { return "'" + s + "'"; }
 template <typename Number>
-std::string show(Number n) { return std::to_string(n); }
+std::string show(Number n) {
+  return std::to_string(n);
+}
 
 bool same(const Vec3& a, const Vec3& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 bool same(const Vec2& a, const Vec2& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 template <typename T>
-bool same(const T& a, const T& b) { return a == b; }
+bool same(const T& a, const T& b) {
+  return a == b;
+}
 
 template <typename T>
 void expect_same(const std::vector<T>& actual, const std::vector<T>& expected, const std::string& what) {
   ASSERT_EQ(actual.size(), expected.size()) << what;
   for (std::size_t i = 0; i < expected.size(); ++i) {
     if (!same(actual[i], expected[i])) {
-      ADD_FAILURE() << what << " differ first at " << i << ": " << show(actual[i]) << ", expected " << show(expected[i]);
+      ADD_FAILURE() << what << " differ first at " << i << ": " << show(actual[i]) << ", expected "
+                    << show(expected[i]);
       return;
     }
   }
@@ -279,7 +286,8 @@ TEST(ObjRead, UnmodelledStatementsAreKeptWithAbsoluteLineAndPointIndices) {
       "curv 0.0 1.0 1 2\n"
       "  cstype   bspline  \n"
       "fo 1 2 3\n");
-  expect_same(mesh.obj_extra_statements, {"l 1 3", "l 1/1 2/2", "p 1 2", "vp 0.5 0.5", "curv 0.0 1.0 1 2", "cstype   bspline"},
+  expect_same(mesh.obj_extra_statements,
+              {"l 1 3", "l 1/1 2/2", "p 1 2", "vp 0.5 0.5", "curv 0.0 1.0 1 2", "cstype   bspline"},
               "obj_extra_statements");
   expect_same(mesh.indices, {0, 1, 2}, "fo is a face");
 }
@@ -339,7 +347,8 @@ TEST(ObjReal, CubeUsemtlMaterialsInOrderOfFirstUse) {
   expect_same(mesh.group_names, {"cube"}, "group_names");
   EXPECT_EQ(mesh.normals.size(), 6u);
   Indices normal_indices;  // every face of the file uses one vn for its three corners
-  for (const std::uint32_t normal : {1, 1, 5, 5, 2, 2, 4, 4, 3, 3, 0, 0}) normal_indices.insert(normal_indices.end(), 3, normal);
+  for (const std::uint32_t normal : {1, 1, 5, 5, 2, 2, 4, 4, 3, 3, 0, 0})
+    normal_indices.insert(normal_indices.end(), 3, normal);
   expect_same(mesh.normal_indices, normal_indices, "normal_indices");
 }
 
@@ -362,7 +371,8 @@ TEST(ObjReal, SpiderGroupsAndSmoothingGroups) {
   EXPECT_EQ(mesh.group_names.size(), 19u);
   EXPECT_EQ(mesh.group_names.front(), "HLeib01");
   EXPECT_EQ(mesh.group_names.back(), "Duplicate05");
-  expect_same(mesh.material_names, {"HLeibTex", "Skin", "BeinTex", "Augentex"}, "material_names");  // Brusttex of the .mtl is unused
+  expect_same(mesh.material_names, {"HLeibTex", "Skin", "BeinTex", "Augentex"},
+              "material_names");  // Brusttex of the .mtl is unused
   EXPECT_EQ(mesh.face_smoothing_groups.size(), 1368u);
   EXPECT_EQ(mesh.face_smoothing_groups[0], 1u);
   expect_same(mesh.comments, {"Wavefront OBJ exported by MilkShape 3D"}, "comments");
@@ -430,7 +440,8 @@ TEST(ObjWrite, RefusesAMeshWithOutOfRangeIndices) {
   mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   mesh.indices = {0, 1, 3};
   const std::filesystem::path path = test::temp_dir("obj-bad-write") / "bad.obj";
-  EXPECT_EQ(error_of([&] { write_mesh(path, mesh); }), path.string() + ": cannot write OBJ: vertex index 3 is out of range");
+  EXPECT_EQ(error_of([&] { write_mesh(path, mesh); }),
+            path.string() + ": cannot write OBJ: vertex index 3 is out of range");
   EXPECT_FALSE(std::filesystem::exists(path));
 }
 

@@ -20,9 +20,9 @@ namespace {
 
 using Values = std::vector<double>;
 
-const char* const real_offs[] = {"meshes/Wuson.off",  "meshes/armadillo.off",    "meshes/bunny00.off",
-                                 "meshes/camel.off",  "meshes/cow.off",          "meshes/fandisk.off",
-                                 "meshes/polygon_mesh.off", "meshes/refined_elephant.off"};
+const char* const real_offs[] = {
+    "meshes/Wuson.off", "meshes/armadillo.off", "meshes/bunny00.off",      "meshes/camel.off",
+    "meshes/cow.off",   "meshes/fandisk.off",   "meshes/polygon_mesh.off", "meshes/refined_elephant.off"};
 
 Mesh read_text(std::string_view text) { return read_off(text, "test.off"); }
 
@@ -48,23 +48,30 @@ std::vector<std::string> lines_of(const std::string& text) {
 
 // ---- field-by-field mesh comparison, floats bit for bit
 
-std::string show(const Vec3& v) { return "(" + std::to_string(v.x) + ", " + std::to_string(v.y) + ", " + std::to_string(v.z) + ")"; }
+std::string show(const Vec3& v) {
+  return "(" + std::to_string(v.x) + ", " + std::to_string(v.y) + ", " + std::to_string(v.z) + ")";
+}
 std::string show(const Vec2& v) { return "(" + std::to_string(v.x) + ", " + std::to_string(v.y) + ")"; }
 std::string show(const std::string& s) { return "'" + s + "'"; }
 template <typename Number>
-std::string show(Number n) { return std::to_string(n); }
+std::string show(Number n) {
+  return std::to_string(n);
+}
 
 bool same(const Vec3& a, const Vec3& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 bool same(const Vec2& a, const Vec2& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 template <typename T>
-bool same(const T& a, const T& b) { return a == b; }
+bool same(const T& a, const T& b) {
+  return a == b;
+}
 
 template <typename T>
 void expect_same(const std::vector<T>& actual, const std::vector<T>& expected, const std::string& what) {
   ASSERT_EQ(actual.size(), expected.size()) << what;
   for (std::size_t i = 0; i < expected.size(); ++i) {
     if (!same(actual[i], expected[i])) {
-      ADD_FAILURE() << what << " differ first at " << i << ": " << show(actual[i]) << ", expected " << show(expected[i]);
+      ADD_FAILURE() << what << " differ first at " << i << ": " << show(actual[i]) << ", expected "
+                    << show(expected[i]);
       return;
     }
   }
@@ -166,7 +173,8 @@ TEST(OffRead, AllPrefixesTogetherInGeomviewOrder) {
     ASSERT_EQ(mesh.vertex_properties.size(), 3u);
     expect_property(mesh.vertex_properties[1], "green", ScalarType::UInt8, {0, 255, 0});
   }
-  const Mesh colour_normal = read_text("CNOFF\n3 1 0\n0 0 0 0 0 1 9 8 7\n1 0 0 0 0 1 1 2 3\n0 1 0 0 0 1 4 5 6\n3 0 1 2\n");
+  const Mesh colour_normal =
+      read_text("CNOFF\n3 1 0\n0 0 0 0 0 1 9 8 7\n1 0 0 0 0 1 1 2 3\n0 1 0 0 0 1 4 5 6\n3 0 1 2\n");
   expect_same(colour_normal.normals, {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}}, "normals");
   expect_property(colour_normal.vertex_properties[0], "red", ScalarType::UInt8, {9, 1, 4});
 }
@@ -235,7 +243,8 @@ TEST(OffReal, BunnyFirstVertexAndLastFace) {
   EXPECT_EQ(mesh.face_count(), 75408u);
   EXPECT_TRUE(mesh.face_offsets.empty());
   expect_same(std::vector<Vec3>{mesh.positions.front()}, {{-0.167662f, -0.411917f, -0.0732205f}}, "first vertex");
-  expect_same(std::vector<std::uint32_t>(mesh.indices.end() - 3, mesh.indices.end()), {37478, 37477, 5564}, "last face");
+  expect_same(std::vector<std::uint32_t>(mesh.indices.end() - 3, mesh.indices.end()), {37478, 37477, 5564},
+              "last face");
 }
 
 TEST(OffReal, PolygonMeshCounts) {
@@ -263,11 +272,11 @@ TEST(OffWrite, ExactTextWithEveryAttribute) {
   mesh.face_properties = {{"red", ScalarType::Float32, false, ScalarType::UInt8, {1, 0.5}, {}},
                           {"green", ScalarType::Float32, false, ScalarType::UInt8, {0, 0.25}, {}},
                           {"blue", ScalarType::Float32, false, ScalarType::UInt8, {0, 1}, {}}};
-  expect_same(lines_of(written_off(mesh)),
-              {"STCNOFF", "# hand made", "4 2 0", "0 0 0 0 0 1 255 0 0 255 0 0", "1 0 0 0 0 1 0 255 0 255 1 0",
-               "1 1 0 0 0 1 0 0 255 255 1 1", "0 1 0 0 0 1 10 20 30 40 0 1", "4 0 1 2 3 1.0 0.0 0.0",
-               "3 0 2 3 0.5 0.25 1.0"},
-              "lines");
+  expect_same(
+      lines_of(written_off(mesh)),
+      {"STCNOFF", "# hand made", "4 2 0", "0 0 0 0 0 1 255 0 0 255 0 0", "1 0 0 0 0 1 0 255 0 255 1 0",
+       "1 1 0 0 0 1 0 0 255 255 1 1", "0 1 0 0 0 1 10 20 30 40 0 1", "4 0 1 2 3 1.0 0.0 0.0", "3 0 2 3 0.5 0.25 1.0"},
+      "lines");
 }
 
 TEST(OffWrite, PlainMeshAndPerCornerAttributesLeftOut) {
@@ -280,8 +289,8 @@ TEST(OffWrite, PlainMeshAndPerCornerAttributesLeftOut) {
 
   mesh.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
   mesh.normal_indices.clear();
-  expect_same(lines_of(written_off(mesh)), {"NOFF", "3 1 0", "0.1 -2 1e-07 0 0 1", "1 0 0 0 0 1", "0 1 0 0 0 1", "3 2 1 0"},
-              "lines");
+  expect_same(lines_of(written_off(mesh)),
+              {"NOFF", "3 1 0", "0.1 -2 1e-07 0 0 1", "1 0 0 0 0 1", "0 1 0 0 0 1", "3 2 1 0"}, "lines");
 }
 
 TEST(OffWrite, EmptyMesh) { expect_same(lines_of(written_off(Mesh{})), {"OFF", "0 0 0"}, "lines"); }

@@ -273,30 +273,14 @@ void put_as(Bytes& bytes, double value) {
 
 void put_typed(Bytes& bytes, ScalarType type, double value) {
   switch (type) {
-    case ScalarType::Int8:
-      put_as<std::int8_t>(bytes, value);
-      break;
-    case ScalarType::UInt8:
-      put_as<std::uint8_t>(bytes, value);
-      break;
-    case ScalarType::Int16:
-      put_as<std::int16_t>(bytes, value);
-      break;
-    case ScalarType::UInt16:
-      put_as<std::uint16_t>(bytes, value);
-      break;
-    case ScalarType::Int32:
-      put_as<std::int32_t>(bytes, value);
-      break;
-    case ScalarType::UInt32:
-      put_as<std::uint32_t>(bytes, value);
-      break;
-    case ScalarType::Float32:
-      put_as<float>(bytes, value);
-      break;
-    case ScalarType::Float64:
-      put_as<double>(bytes, value);
-      break;
+    case ScalarType::Int8: put_as<std::int8_t>(bytes, value); break;
+    case ScalarType::UInt8: put_as<std::uint8_t>(bytes, value); break;
+    case ScalarType::Int16: put_as<std::int16_t>(bytes, value); break;
+    case ScalarType::UInt16: put_as<std::uint16_t>(bytes, value); break;
+    case ScalarType::Int32: put_as<std::int32_t>(bytes, value); break;
+    case ScalarType::UInt32: put_as<std::uint32_t>(bytes, value); break;
+    case ScalarType::Float32: put_as<float>(bytes, value); break;
+    case ScalarType::Float64: put_as<double>(bytes, value); break;
   }
 }
 

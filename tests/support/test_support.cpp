@@ -8,7 +8,9 @@
 
 namespace nk::test {
 
-std::filesystem::path shared_data(const std::string& relative) { return std::filesystem::path(NK_SHARED_DATA) / relative; }
+std::filesystem::path shared_data(const std::string& relative) {
+  return std::filesystem::path(NK_SHARED_DATA) / relative;
+}
 bool have_shared_data() { return std::filesystem::exists(NK_SHARED_DATA); }
 
 std::string error_of(const std::function<void()>& action) {

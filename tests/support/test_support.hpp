@@ -28,9 +28,9 @@ std::filesystem::path temp_dir(const std::string& name);
 }  // namespace nk::test
 
 // Skips the current test with a clear message when the shared data file is missing.
-#define NK_REQUIRE_DATA(relative)                                                                \
-  do {                                                                                           \
-    if (!std::filesystem::exists(::nk::test::shared_data(relative)))                             \
-      GTEST_SKIP() << "shared test data not found: " << ::nk::test::shared_data(relative)        \
-                   << " (tests read real meshes from ../shared/data beside the checkout)";       \
+#define NK_REQUIRE_DATA(relative)                                                          \
+  do {                                                                                     \
+    if (!std::filesystem::exists(::nk::test::shared_data(relative)))                       \
+      GTEST_SKIP() << "shared test data not found: " << ::nk::test::shared_data(relative)  \
+                   << " (tests read real meshes from ../shared/data beside the checkout)"; \
   } while (0)

@@ -5,8 +5,20 @@
 //
 // Meshes: icospheres of 1.3 M and 5.2 M triangles (nk::icosphere 8 and 9), vertices in order of
 // first use, and the 5.2 M one with its vertices randomly renumbered (nk::shuffle_vertices), the
-// cache-hostile layout a badly ordered asset has. Each mesh is made once, on first use, and
-// kept: making the 5.2 M sphere costs more than many iterations of what is measured.
+// cache-hostile layout a badly ordered asset has. The spheres have no sharp edge at 30 degrees,
+// so two meshes with real creases measure corner normals where vertices must be grouped:
+//   ridged-grid-5.1M  a 1600 x 1600 grid of quads (two triangles each) whose height is a
+//                     triangle wave across x, slopes of +-45 degrees: 31 ridge and valley lines
+//                     of 1600 edges each at 90 degrees, 49,600 sharp edges, 2% of the vertices
+//                     on a crease (plus the boundary, whose open fans are grouped too);
+//   fandisk-13M       ../shared/data/meshes/fandisk.off (a CAD part, 12,946 triangles), 1-to-4
+//                     midpoint subdivided five times (4^4 gives only 3.3 M); midpoint
+//                     subdivision keeps flat facets flat, so its creases stay sharp; vertices
+//                     then renumbered in order of first use, like the spheres'. Skipped,
+//                     with a message, when the file is absent (NK_SHARED_DATA=DIR overrides
+//                     where shared/data is looked for).
+// Each mesh is made once, on first use, and kept: making the 5.2 M sphere costs more than many
+// iterations of what is measured.
 //
 // Names read benchmark/mesh/weighting/threads:N. Counters:
 //   triangles/s  faces processed per second;
@@ -20,9 +32,14 @@
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
 
 #include "normalkit/corners.hpp"
 #include "normalkit/generate.hpp"
@@ -31,17 +48,140 @@
 
 namespace {
 
+enum class Source { Sphere, ShuffledSphere, RidgedGrid, Fandisk };
+
 struct MeshCase {
   std::string name;
-  int level;
-  bool shuffled;
+  int level;  // icosphere subdivisions, grid cells per side, or subdivisions of the file
+  Source source;
 };
 
 const MeshCase mesh_cases[] = {
-    {"sphere-1.3M", 8, false},
-    {"sphere-5.2M", 9, false},
-    {"sphere-5.2M-shuffled", 9, true},
+    {"sphere-1.3M", 8, Source::Sphere},
+    {"sphere-5.2M", 9, Source::Sphere},
+    {"sphere-5.2M-shuffled", 9, Source::ShuffledSphere},
+    {"ridged-grid-5.1M", 1600, Source::RidgedGrid},
+    {"fandisk-13M", 5, Source::Fandisk},
 };
+
+// The grid of the header: (n + 1)^2 vertices row by row, z a triangle wave of x with period
+// 2 * 51 cells and slope 1 (so every quad is planar and its two triangles coplanar), two
+// triangles per quad, faces row by row (the order a mesher or a height-field export leaves).
+nk::Mesh ridged_grid(int n) {
+  constexpr int half_period = 51;
+  nk::Mesh mesh;
+  const float cell = 1.0f / float(n);
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const int phase = i % (2 * half_period);
+      const int height = phase <= half_period ? phase : 2 * half_period - phase;
+      mesh.positions.push_back({float(i) * cell, float(j) * cell, float(height) * cell});
+    }
+  const auto at = [n](int i, int j) { return std::uint32_t(j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      mesh.indices.insert(mesh.indices.end(),
+                          {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+  return mesh;
+}
+
+std::filesystem::path shared_data() {
+  if (const char* dir = std::getenv("NK_SHARED_DATA")) return dir;
+  // bench/normals_bench.cpp -> ../shared/data beside the project.
+  return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "shared" / "data";
+}
+
+// OFF as the shared data has it: "OFF", counts, "x y z" lines, "n i0 i1 ..." faces (polygons
+// split into fans), '#' comments. Empty mesh when the file is absent or not such a file.
+nk::Mesh read_off(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  nk::Mesh mesh;
+  std::string word;
+  if (!(in >> word) || word != "OFF") return mesh;
+  const auto skip_comments = [&in] {
+    while (in >> std::ws && in.peek() == '#') in.ignore(1 << 20, '\n');
+  };
+  std::size_t vertices = 0, faces = 0, edges = 0;
+  skip_comments();
+  in >> vertices >> faces >> edges;
+  for (std::size_t v = 0; v < vertices && in; ++v) {
+    skip_comments();
+    nk::Vec3 p;
+    in >> p.x >> p.y >> p.z;
+    mesh.positions.push_back(p);
+  }
+  for (std::size_t f = 0; f < faces && in; ++f) {
+    skip_comments();
+    std::size_t n = 0;
+    in >> n;
+    std::vector<std::uint32_t> corners(n);
+    for (std::uint32_t& c : corners) in >> c;
+    for (std::size_t k = 1; k + 1 < n; ++k)
+      mesh.indices.insert(mesh.indices.end(), {corners[0], corners[k], corners[k + 1]});
+  }
+  if (!in) return {};
+  return mesh;
+}
+
+// 1-to-4 midpoint subdivision: (a b c) becomes (a ab ca) (b bc ab) (c ca bc) (ab bc ca), one new
+// vertex per edge at the midpoint (not smoothed: flat facets stay flat, creases stay sharp),
+// numbered in the order the faces first reach it, the four children of a face consecutive.
+nk::Mesh subdivide(const nk::Mesh& mesh) {
+  nk::Mesh out;
+  out.positions = mesh.positions;
+  out.indices.reserve(4 * mesh.indices.size());
+  std::unordered_map<std::uint64_t, std::uint32_t> midpoints(mesh.indices.size());
+  const auto midpoint = [&](std::uint32_t a, std::uint32_t b) {
+    const std::uint64_t key = (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+    const auto [it, added] = midpoints.try_emplace(key, std::uint32_t(out.positions.size()));
+    if (added) {
+      const nk::Vec3 p = mesh.positions[a], q = mesh.positions[b];
+      out.positions.push_back({(p.x + q.x) * 0.5f, (p.y + q.y) * 0.5f, (p.z + q.z) * 0.5f});
+    }
+    return it->second;
+  };
+  for (std::size_t f = 0; f < mesh.indices.size() / 3; ++f) {
+    const std::uint32_t a = mesh.indices[3 * f], b = mesh.indices[3 * f + 1], c = mesh.indices[3 * f + 2];
+    const std::uint32_t ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+    out.indices.insert(out.indices.end(), {a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca});
+  }
+  return out;
+}
+
+// The vertices renumbered in the order the faces first use them, as mesh optimisers leave
+// them (unused vertices dropped). Subdivision alone would keep the coarse vertices first and
+// each level's midpoints after them, so that every face spans the whole index range.
+nk::Mesh in_first_use_order(nk::Mesh mesh) {
+  constexpr std::uint32_t unset = 0xffffffffu;
+  std::vector<std::uint32_t> new_index(mesh.positions.size(), unset);
+  std::vector<nk::Vec3> positions;
+  positions.reserve(mesh.positions.size());
+  for (std::uint32_t& v : mesh.indices) {
+    if (new_index[v] == unset) new_index[v] = std::uint32_t(positions.size()), positions.push_back(mesh.positions[v]);
+    v = new_index[v];
+  }
+  mesh.positions = std::move(positions);
+  return mesh;
+}
+
+nk::Mesh make_mesh(const MeshCase& c) {
+  switch (c.source) {
+    case Source::Sphere: return nk::icosphere(c.level);
+    case Source::ShuffledSphere: return nk::shuffle_vertices(nk::icosphere(c.level), 20240601);
+    case Source::RidgedGrid: return ridged_grid(c.level);
+    case Source::Fandisk: {
+      nk::Mesh mesh = read_off(shared_data() / "meshes" / "fandisk.off");
+      for (int i = 0; i < c.level && !mesh.indices.empty(); ++i) mesh = subdivide(mesh);
+      return in_first_use_order(std::move(mesh));
+    }
+  }
+  return {};
+}
+
+// The file-based meshes exist only beside the shared data.
+bool available(const MeshCase& c) {
+  return c.source != Source::Fandisk || std::filesystem::exists(shared_data() / "meshes" / "fandisk.off");
+}
 
 // Built on first use and kept for the whole run; the topology likewise, for the reuse path.
 struct Prepared {
@@ -54,7 +194,7 @@ Prepared& prepared(const MeshCase& c) {
   auto it = cache.find(c.name);
   if (it == cache.end()) {
     Prepared p;
-    p.mesh = c.shuffled ? nk::shuffle_vertices(nk::icosphere(c.level), 20240601) : nk::icosphere(c.level);
+    p.mesh = make_mesh(c);
     it = cache.emplace(c.name, std::move(p)).first;
   }
   return it->second;
@@ -168,6 +308,11 @@ void add(const std::string& name, F&& body) {
 
 int main(int argc, char** argv) {
   for (const MeshCase& c : mesh_cases) {
+    if (!available(c)) {
+      std::fprintf(stderr, "nk_normals_bench: skipping %s: %s not found (set NK_SHARED_DATA to shared/data)\n",
+                   c.name.c_str(), (shared_data() / "meshes" / "fandisk.off").string().c_str());
+      continue;
+    }
     for (int threads : {1, 2}) {
       const std::string suffix = "/threads:" + std::to_string(threads);
       add("face_normals/" + c.name + suffix, [&c, threads](benchmark::State& s) { face_normals(s, c, threads); });

@@ -10,7 +10,10 @@ foreach(part core io apps)
   if(sources)
     add_executable(nk_${part}_tests ${sources} support/test_support.cpp)
     target_include_directories(nk_${part}_tests PRIVATE support)
-    target_link_libraries(nk_${part}_tests PRIVATE nk_io nk_generate nk_core GTest::gtest_main GTest::gmock fmt::fmt TBB::tbb tinyobjloader::tinyobjloader)
+    # The library's warning flags, errors under CI (NK_WERROR). GCC 12 warns about members left
+    # out of designated initializers, which is how the tests set the options they vary.
+    target_compile_options(nk_${part}_tests PRIVATE -Wno-missing-field-initializers)
+    target_link_libraries(nk_${part}_tests PRIVATE nk_io nk_generate nk_core nk_warnings GTest::gtest_main GTest::gmock fmt::fmt TBB::tbb tinyobjloader::tinyobjloader)
     target_compile_definitions(nk_${part}_tests PRIVATE
       NK_SHARED_DATA="${NK_SHARED_DATA}"
       NK_CLI="$<TARGET_FILE:normalkit>"

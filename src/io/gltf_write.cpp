@@ -288,10 +288,10 @@ void for_each_kept_reference(tinygltf::Model& model, Visit&& visit) {
       tinygltf::Primitive& primitive = model.meshes[m].primitives[p];
       if (is_triangle_mode(primitive.mode)) continue;
       const std::string where = fmt::format("mesh {} primitive {}", m, p);
-      for (auto& [key, index] : primitive.attributes) visit(index, where + " " + key);
+      for (auto& [key, index] : primitive.attributes) visit(index, fmt::format("{} {}", where, key));
       if (primitive.indices >= 0) visit(primitive.indices, where + " indices");
       for (auto& target : primitive.targets)
-        for (auto& [key, index] : target) visit(index, where + " target " + key);
+        for (auto& [key, index] : target) visit(index, fmt::format("{} target {}", where, key));
     }
 }
 
@@ -460,8 +460,8 @@ void rebuild_primitive(Output& out, const tinygltf::Model& source, const GltfSou
   const std::string where = fmt::format("mesh {} primitive {}", ref.mesh, ref.primitive);
   primitive.attributes.clear();
   for (const auto& [key, index] : original.attributes) {
-    const auto id =
-        rebuild_attribute(out, build, source.accessors[std::size_t(index)], key, key, false, where + " " + key);
+    const auto id = rebuild_attribute(out, build, source.accessors[std::size_t(index)], key, key, false,
+                                      fmt::format("{} {}", where, key));
     if (id) primitive.attributes[key] = *id;
   }
   if (!primitive.attributes.count("NORMAL") && build.mesh.has_per_vertex_normals())

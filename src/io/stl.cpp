@@ -425,7 +425,9 @@ void write_binary(io::Writer& out, const Mesh& mesh, std::uint64_t triangles,
   char header[first_record] = {};
   if (!mesh.comments.empty()) {
     const std::string& text = mesh.comments.front();
-    std::memcpy(header, text.data(), std::min(text.size(), header_size));
+    // The header is a fixed 80-byte field, not a C string: no terminator is wanted.
+    const std::size_t length = std::min(text.size(), header_size);
+    std::memcpy(header, text.data(), length);  // NOLINT(bugprone-not-null-terminated-result)
   }
   store_u32_le(header + header_size, static_cast<std::uint32_t>(triangles));
   out.write_bytes(header, sizeof header);
@@ -435,7 +437,7 @@ void write_binary(io::Writer& out, const Mesh& mesh, std::uint64_t triangles,
     char record[record_size];
     const Vec3 n = facet_normal(a, b, c);
     const Vec3* vectors[4] = {&n, &a, &b, &c};
-    for (int v = 0; v < 4; ++v) {
+    for (std::size_t v = 0; v < 4; ++v) {
       store_float_le(record + 12 * v, vectors[v]->x);
       store_float_le(record + 12 * v + 4, vectors[v]->y);
       store_float_le(record + 12 * v + 8, vectors[v]->z);

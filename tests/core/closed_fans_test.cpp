@@ -96,8 +96,9 @@ TEST(ClosedFans, OpenSharpAndDegenerateVerticesAreGrouped) {
 void expect_inside_cone(const Mesh& m, std::uint32_t v, double degrees) {
   const Vec3 u = vertex_normals(m.view(), {.weighting = Weighting::Area})[v];
   for (std::size_t f = 0; f < m.indices.size() / 3; ++f)
-    if (m.indices[3 * f] == v || m.indices[3 * f + 1] == v || m.indices[3 * f + 2] == v)
+    if (m.indices[3 * f] == v || m.indices[3 * f + 1] == v || m.indices[3 * f + 2] == v) {
       EXPECT_LT(reference::angle_deg(u, reference::face_normal(m.view(), f)), degrees) << "face " << f;
+    }
 }
 
 // Two closed fans at vertex 0, both within the cone (tilted +-5 degrees, crease 30): every
@@ -292,7 +293,9 @@ TEST(ClosedFans, ThreadsCombiningTheirWordsGiveTheSameAnswer) {
       limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
     const detail::ClosedFanReport r = expect_agrees(m, crease(30), std::to_string(threads) + " threads");
     EXPECT_GT(r.grouped, 300u);
-    if (grouped) EXPECT_EQ(r.grouped, grouped);
+    if (grouped) {
+      EXPECT_EQ(r.grouped, grouped);
+    }
     grouped = r.grouped;
     const std::vector<Vec3> out = corner_normals(m.view(), crease(30));
     if (first.empty())

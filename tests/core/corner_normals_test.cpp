@@ -376,8 +376,9 @@ TEST(CornerNormals, SmoothingGroupsSeparateFaces) {
   EXPECT_LT(max_angle(out, expected), 1e-4);
   const std::vector<D3> faces = ref::face_normals(view);
   for (std::size_t f = 0; f < groups.size(); ++f)
-    if (groups[f] == 0)
+    if (groups[f] == 0) {
       for (std::size_t c = 3 * f; c < 3 * f + 3; ++c) EXPECT_LT(ref::angle_deg(out[c], faces[f]), 1e-5);
+    }
 
   // One group over a whole cube: smooth across the 90-degree edges, exactly vertex normals.
   const Mesh cube = ref::cube_quads();
@@ -606,7 +607,9 @@ TEST(CornerNormals, FansNameTheirFirstCorner) {
   }
   for (std::size_t a = 0; a < fans.size(); ++a)
     for (std::size_t b = a + 1; b < fans.size(); ++b)
-      if (m.indices[a] == m.indices[b] && fans[a] != fans[b]) EXPECT_NE(normals[a], normals[b]);
+      if (m.indices[a] == m.indices[b] && fans[a] != fans[b]) {
+        EXPECT_NE(normals[a], normals[b]);
+      }
 }
 
 // On an icosphere no edge reaches 30 degrees: corner normals are the vertex normals, bitwise,

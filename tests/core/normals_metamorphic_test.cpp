@@ -328,9 +328,9 @@ auto with_threads(int threads, F&& f) {
 TEST(Metamorphic, ThreadCountDoesNotChangeAnyBit) {
   for (const Mesh* m : {&big_sphere(), &big_shuffled_sphere()}) {
     ASSERT_GE(m->face_count(), 500000u);
-    // Area and Uniform take the one-face-at-a-time loop, the others the batched one; on 2 and 7
-    // threads both skip the groups of faces a vertex range does not own, on 1 none.
-    for (Weighting w : {Weighting::Angle, Weighting::InverseSqrtEdgeLength, Weighting::Area, Weighting::Uniform}) {
+    // Every weighting: Area and Uniform take the one-face-at-a-time loop, the others the batched
+    // one; on 2 and 7 threads both skip the groups of faces a vertex range does not own, on 1 none.
+    for (Weighting w : all_weightings) {
       std::vector<Vec3> results[3];
       nk::Diagnostics diagnostics[3];
       const int threads[3] = {1, 2, 7};

@@ -1,7 +1,8 @@
 // Normals of real meshes from ../shared/data/meshes (OBJ, PLY, STL, OFF), read with nk::read_mesh.
 //
 // For every file and weighting: every output is finite and either unit length or exactly zero,
-// and the zeros are what Diagnostics counts; triangle normals are perpendicular to their edges.
+// and the zeros are what Diagnostics counts; face normals of triangles and planar polygons are
+// perpendicular to their edges.
 // On bunny, armadillo, fandisk and the bunny moved to (1e4, 1e4, 1e4) (positions rounded to
 // float after the move, where a float ulp is an eighth of the mean edge): the accuracy bar of
 // DESIGN.md against the double reference of the same definition on the same float positions:
@@ -52,7 +53,7 @@ TEST_P(RealMesh, NormalsAreFiniteUnitOrCountedZeroAndPerpendicular) {
 
   std::vector<Vec3> faces(view.face_count());
   const nk::Diagnostics fd = nk::face_normals(view, faces);
-  std::size_t zero_faces = 0, checked_edges = 0;
+  std::size_t zero_faces = 0, checked_edges = 0, planar_polygons = 0;
   double worst_perpendicular = 0;
   for (std::size_t f = 0; f < faces.size(); ++f) {
     ASSERT_TRUE(finite(faces[f])) << "face " << f;
@@ -61,19 +62,36 @@ TEST_P(RealMesh, NormalsAreFiniteUnitOrCountedZeroAndPerpendicular) {
       continue;
     }
     ASSERT_NEAR(norm(faces[f]), 1.0, 1e-6) << "face " << f;
-    if (view.face_size(f) != 3) continue;
-    for (std::size_t i = 0; i < 3; ++i) {
-      const D3 a = nk::reference::to_d(m.positions[m.indices[3 * f + i]]);
-      const D3 b = nk::reference::to_d(m.positions[m.indices[3 * f + (i + 1) % 3]]);
+    // A polygon's (Newell) normal is perpendicular to its edges only when it is planar: check
+    // the planar ones (every corner within 1e-6 of the longest edge from the plane through the
+    // first corner), triangles always.
+    const std::size_t begin = view.face_begin(f), size = view.face_size(f);
+    auto corner = [&](std::size_t i) { return nk::reference::to_d(m.positions[m.indices[begin + i % size]]); };
+    const D3 normal = nk::reference::to_d(faces[f]);
+    double longest = 0, off_plane = 0;
+    for (std::size_t i = 0; i < size; ++i) {
+      longest = std::max(longest, nk::reference::length(corner(i + 1) - corner(i)));
+      off_plane = std::max(off_plane, std::abs(nk::reference::dot(normal, corner(i) - corner(0))));
+    }
+    if (size > 3 && off_plane > 1e-6 * longest) continue;
+    planar_polygons += size > 3;
+    for (std::size_t i = 0; i < size; ++i) {
+      const D3 a = corner(i), b = corner(i + 1);
       const double l = nk::reference::length(b - a);
       if (l == 0) continue;
-      worst_perpendicular =
-          std::max(worst_perpendicular, std::abs(nk::reference::dot(nk::reference::to_d(faces[f]), b - a)) / l);
+      worst_perpendicular = std::max(worst_perpendicular, std::abs(nk::reference::dot(normal, b - a)) / l);
       ++checked_edges;
     }
   }
   EXPECT_EQ(fd.degenerate_faces, zero_faces);
   EXPECT_LT(worst_perpendicular, 1e-5) << "over " << checked_edges << " edges";
+  // The polygon files are planar polygons: the check above must have covered them.
+  if (std::string(GetParam()) == "box.obj") {
+    EXPECT_EQ(planar_polygons, 6u);
+  }
+  if (std::string(GetParam()) == "concave_polygon.obj") {
+    EXPECT_EQ(planar_polygons, view.face_count());
+  }
 
   for (Weighting w : all_weightings) {
     std::vector<Vec3> n(m.positions.size());
@@ -97,7 +115,8 @@ INSTANTIATE_TEST_SUITE_P(Files, RealMesh,
                                            "cube_usemtl.obj", "Wuson.ply", "cube_uv.ply", "cube_binary.ply",
                                            "float-color.ply", "pig.stl", "Spider_ascii.stl", "Spider_binary.stl",
                                            "sphereWithHole.stl", "bunny00.off", "armadillo.off", "fandisk.off",
-                                           "polygon_mesh.off", "Wuson.off", "cow.off", "camel.off"),
+                                           "polygon_mesh.off", "Wuson.off", "cow.off", "camel.off",
+                                           "refined_elephant.off"),
                          [](const ::testing::TestParamInfo<const char*>& param) {
                            std::string name = param.param;
                            for (char& c : name)

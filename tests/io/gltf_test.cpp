@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <initializer_list>
 #include <map>
 #include <sstream>
 #include <string>
@@ -461,12 +462,16 @@ void expect_valid_glb(const std::string& bytes) {
   ASSERT_EQ(u32_at(bytes, 8), bytes.size());
   ASSERT_EQ(u32_at(bytes, 12) % 4, 0u);
   const Glb glb = split_glb(bytes);
-  if (!glb.bin.empty()) EXPECT_EQ(glb.bin.size() % 4, 0u);
+  if (!glb.bin.empty()) {
+    EXPECT_EQ(glb.bin.size() % 4, 0u);
+  }
   EXPECT_LE(glb.json["buffers"][0]["byteLength"].number, double(glb.bin.size()));
   std::vector<bool> accessor_used(glb.json["accessors"].size()), view_used(glb.json["bufferViews"].size());
   for (const Json& view : glb.json["bufferViews"].items) {
     EXPECT_EQ(std::size_t(view["byteOffset"].number) % 4, 0u);
-    if (view.has("byteStride")) EXPECT_EQ(view["byteStride"].integer() % 4, 0);
+    if (view.has("byteStride")) {
+      EXPECT_EQ(view["byteStride"].integer() % 4, 0);
+    }
   }
   for (const Json& mesh : glb.json["meshes"].items)
     for (const Json& p : mesh["primitives"].items) {
@@ -528,13 +533,15 @@ HandBuilt hand_built() {
     for (const float c : p) put(bin, c);
     for (const float c : {0.0f, 0.0f, 1.0f}) put(bin, c);
   }
-  for (const std::uint8_t i : {0, 1, 2, 0, 2, 3}) put(bin, i);  // view 1: 96..102, u8 triangles
+  for (const std::uint8_t i : std::initializer_list<std::uint8_t>{0, 1, 2, 0, 2, 3})
+    put(bin, i);  // view 1: 96..102, u8 triangles
   pad4(bin, '\0');
-  for (const std::uint16_t i : {0, 1, 3, 2}) put(bin, i);  // view 2: 104..112, u16 strip
-  put<std::uint8_t>(bin, 2);                               // view 3: 112..113, sparse index
+  for (const std::uint16_t i : std::initializer_list<std::uint16_t>{0, 1, 3, 2})
+    put(bin, i);              // view 2: 104..112, u16 strip
+  put<std::uint8_t>(bin, 2);  // view 3: 112..113, sparse index
   pad4(bin, '\0');
   for (const float c : {5.0f, 5.0f, 5.0f}) put(bin, c);  // view 4: 116..128, sparse value
-  for (const std::uint8_t c : {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 128})
+  for (const std::uint8_t c : std::initializer_list<std::uint8_t>{255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 128})
     put(bin, c);  // view 5: 128..140, COLOR_0 u8
   doc.json = R"({
   "asset": {"version": "2.0", "generator": "hand"},

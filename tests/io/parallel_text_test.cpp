@@ -300,7 +300,9 @@ TEST(WriteItems, LargeTextFilesRoundTrip) {
     const Mesh back = read_mesh(dir / name);
     EXPECT_EQ(back.positions, mesh.positions) << name;
     EXPECT_EQ(back.indices, mesh.indices) << name;
-    if (std::string(name) != "big.stl") EXPECT_EQ(back.normals, mesh.normals) << name;  // STL: facet normals
+    if (std::string(name) != "big.stl") {
+      EXPECT_EQ(back.normals, mesh.normals) << name;  // STL: facet normals
+    }
   }
 }
 

@@ -9,7 +9,7 @@ set_target_properties(nk_normals_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMA
 
 # How fast a vertex-normal scatter can be at all: plain loops beside nk::vertex_normals.
 add_executable(nk_scatter_bound_bench scatter_bound_bench.cpp)
-target_link_libraries(nk_scatter_bound_bench PRIVATE nk_generate nk_core nk_warnings TBB::tbb benchmark::benchmark)
+target_link_libraries(nk_scatter_bound_bench PRIVATE nk_generate nk_core nk_warnings TBB::tbb benchmark::benchmark meshoptimizer::meshoptimizer)
 set_target_properties(nk_scatter_bound_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # Vertex splitting and orientation repair, with meshoptimizer's remap as the oracle.

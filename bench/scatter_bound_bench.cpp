@@ -21,6 +21,12 @@
 //                           in L1 and L2: per face against scatter/cross, the part memory plays
 //   scatter/cross/masked16  one 16-byte masked load and store per vertex instead of three scalar
 //                           ones (AVX-512F and VL builds only)
+//   scatter/cross/strips    the faces as triangle strips (meshopt_stripify on the given face
+//                           order), each vertex's terms from consecutive triangles of a strip
+//                           added up in registers and stored once: fewer loads and stores per
+//                           face, but each vertex sums its faces in strip order, not face order
+//   scatter/cross/strips-optimised  the same after meshopt_optimizeVertexCacheStrip and a
+//                           first-use renumbering of the vertices (about one index per triangle)
 //   scatter/cross/twice     two threads at once, each the whole scatter/cross into sums of its
 //                           own, reading the same faces at the same time (offset:0) or the
 //                           second starting half a mesh later (offset:1): how much running both
@@ -38,6 +44,8 @@
 #endif
 #include <cstring>
 #include <vector>
+
+#include <meshoptimizer.h>
 
 #include "normalkit/generate.hpp"
 #include "normalkit/normals.hpp"
@@ -132,6 +140,78 @@ void scatter_cross_streams(benchmark::State& state) {
     for (auto& s : sums) benchmark::DoNotOptimize(s.data());
     benchmark::ClobberMemory();
   }
+  set_rate(state);
+}
+
+// A strip-ordered copy of a triangle mesh: strip indices with ~0u between strips, and the
+// positions they index.
+struct Strips {
+  std::vector<std::uint32_t> indices;
+  std::vector<nk::Vec3> positions;
+};
+
+Strips make_strips(const nk::Mesh& mesh, bool optimised) {
+  std::vector<std::uint32_t> faces = mesh.indices;
+  Strips strips{{}, mesh.positions};
+  if (optimised) {
+    meshopt_optimizeVertexCacheStrip(faces.data(), mesh.indices.data(), faces.size(), mesh.vertex_count());
+    std::vector<std::uint32_t> remap(mesh.vertex_count());
+    meshopt_optimizeVertexFetchRemap(remap.data(), faces.data(), faces.size(), mesh.vertex_count());
+    for (std::uint32_t& v : faces) v = remap[v];
+    for (std::size_t v = 0; v < remap.size(); ++v) strips.positions[remap[v]] = mesh.positions[v];
+  }
+  strips.indices.resize(meshopt_stripifyBound(faces.size()));
+  strips.indices.resize(meshopt_stripify(strips.indices.data(), faces.data(), faces.size(), mesh.vertex_count(), ~0u));
+  return strips;
+}
+
+// Each strip [begin, end) of triangles (s[k-2], s[k-1], s[k]), every second one wound the
+// other way: the two vertices still in the window keep their partial sums in registers, and
+// the one leaving it adds its sum into memory, one read-modify-write per triangle instead of
+// three.
+void scatter_strips(const Strips& strips, nk::Vec3* sums) {
+  const std::uint32_t* s = strips.indices.data();
+  const nk::Vec3* p = strips.positions.data();
+  const std::size_t n = strips.indices.size();
+  auto add = [](nk::Vec3& into, const nk::Vec3& v) { into.x += v.x, into.y += v.y, into.z += v.z; };
+  for (std::size_t begin = 0; begin < n;) {
+    std::size_t end = begin;
+    while (end < n && s[end] != ~0u) ++end;
+    if (end - begin >= 3) {
+      std::uint32_t va = s[begin], vb = s[begin + 1];
+      nk::Vec3 pa = p[va], pb = p[vb], sa{}, sb{};
+      for (std::size_t k = begin + 2; k < end; ++k) {
+        const std::uint32_t vc = s[k];
+        const nk::Vec3 pc = p[vc];
+        const float e1x = pb.x - pa.x, e1y = pb.y - pa.y, e1z = pb.z - pa.z;
+        const float e2x = pc.x - pa.x, e2y = pc.y - pa.y, e2z = pc.z - pa.z;
+        const float sign = (k - begin) % 2 == 1 ? -1.0f : 1.0f;
+        const nk::Vec3 t{sign * (e1y * e2z - e1z * e2y), sign * (e1z * e2x - e1x * e2z),
+                         sign * (e1x * e2y - e1y * e2x)};
+        add(sa, t);
+        add(sb, t);
+        add(sums[va], sa);
+        va = vb, pa = pb, sa = sb;
+        vb = vc, pb = pc, sb = t;
+      }
+      add(sums[va], sa);
+      add(sums[vb], sb);
+    }
+    begin = end + 1;
+  }
+}
+
+template <bool Optimised>
+void scatter_cross_strips(benchmark::State& state) {
+  static const Strips strips = make_strips(sphere(), Optimised);
+  std::vector<nk::Vec3> sums(sphere().vertex_count());
+  for (auto _ : state) {
+    std::fill(sums.begin(), sums.end(), nk::Vec3{});
+    scatter_strips(strips, sums.data());
+    benchmark::DoNotOptimize(sums.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["indices/face"] = double(strips.indices.size()) / double(sphere().face_count());
   set_rate(state);
 }
 
@@ -234,6 +314,8 @@ BENCHMARK(scatter_cross_sphere<true>)->Name("scatter/cross+length")->Unit(benchm
 BENCHMARK(scatter_cross_streams<2>)->Name("scatter/cross/streams:2")->Unit(benchmark::kMillisecond);
 BENCHMARK(scatter_cross_streams<4>)->Name("scatter/cross/streams:4")->Unit(benchmark::kMillisecond);
 BENCHMARK(scatter_cross_small)->Name("scatter/cross/small")->Unit(benchmark::kMicrosecond);
+BENCHMARK(scatter_cross_strips<false>)->Name("scatter/cross/strips")->Unit(benchmark::kMillisecond);
+BENCHMARK(scatter_cross_strips<true>)->Name("scatter/cross/strips-optimised")->Unit(benchmark::kMillisecond);
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 BENCHMARK(scatter_cross_masked16)->Name("scatter/cross/masked16")->Unit(benchmark::kMillisecond);
 #endif

@@ -7,7 +7,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-15}
 build=build-fuzz
-CXX=clang++-14 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Debug -DNK_BUILD_FUZZ=ON -DNK_BUILD_TESTS=OFF -DNK_NATIVE=OFF >/dev/null
+werror=OFF
+[ "${CI:-}" = "true" ] && werror=ON  # as scripts/setup.sh: warnings are errors under CI
+CXX=clang++-14 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Debug -DNK_BUILD_FUZZ=ON -DNK_BUILD_TESTS=OFF -DNK_NATIVE=OFF \
+  -DNK_WERROR=$werror >/dev/null
 cmake --build "$build" -j"$(nproc)" --target nk_fuzz_obj nk_fuzz_off nk_fuzz_ply nk_fuzz_stl nk_fuzz_gltf >/dev/null
 data=../shared/data
 for format in obj off ply stl gltf; do

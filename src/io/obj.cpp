@@ -19,7 +19,7 @@
 //   f v | v/t | v//n | v/t/n ...    indices, texcoord_indices, normal_indices, face_offsets
 //   g NAME, o NAME                  face_groups, group_names, group_is_object
 //   usemtl NAME, mtllib FILES       face_materials, material_names, material_libraries
-//   s N | s off                     face_smoothing_groups (0 = off)
+//   s N | s off | s on              face_smoothing_groups (0 = off; on = group 1)
 //   # before the first statement    comments
 //   l, p, vp, curves, anything else obj_extra_statements, verbatim
 #include <algorithm>
@@ -539,14 +539,22 @@ class ObjReader : ObjSyntax {
     mesh_.material_libraries.emplace_back(files);
   }
 
+  // `off` and `on` in any case: exporters write `s on` (and `s Off`), and Blender's importer
+  // takes anything but off and 0 as smooth. `on` is group 1, so it writes back as `s 1`.
   void read_smoothing_group(std::string_view rest) {
     const std::string_view token = next_token(rest);
+    const auto is = [&](std::string_view word) {
+      return std::equal(token.begin(), token.end(), word.begin(), word.end(),
+                        [](char a, char b) { return (a >= 'A' && a <= 'Z' ? char(a - 'A' + 'a') : a) == b; });
+    };
     std::uint32_t group = 0;
-    if (token != "off") {
+    if (is("on")) {
+      group = 1;
+    } else if (!is("off")) {
       const char* end = token.data() + token.size();
       const auto result = std::from_chars(token.data(), end, group);
       if (token.empty() || result.ec != std::errc() || result.ptr != end)
-        fail(fmt::format("s needs a smoothing group number or 'off'; found {}", quoted(token)));
+        fail(fmt::format("s needs a smoothing group number, 'off' or 'on'; found {}", quoted(token)));
     }
     if (!next_token(rest).empty()) fail("s takes one smoothing group");
     if (!has_smoothing_groups_) {

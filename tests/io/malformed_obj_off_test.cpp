@@ -99,11 +99,11 @@ TEST(ObjErrors, FaceCornerSyntax) {
 }
 
 TEST(ObjErrors, OrganisationStatements) {
-  EXPECT_EQ(obj_error(triangle + "s x\n"), "test.obj:4: s needs a smoothing group number or 'off'; found 'x'");
-  EXPECT_EQ(obj_error(triangle + "s\n"), "test.obj:4: s needs a smoothing group number or 'off'; found ''");
-  EXPECT_EQ(obj_error(triangle + "s -1\n"), "test.obj:4: s needs a smoothing group number or 'off'; found '-1'");
+  EXPECT_EQ(obj_error(triangle + "s x\n"), "test.obj:4: s needs a smoothing group number, 'off' or 'on'; found 'x'");
+  EXPECT_EQ(obj_error(triangle + "s\n"), "test.obj:4: s needs a smoothing group number, 'off' or 'on'; found ''");
+  EXPECT_EQ(obj_error(triangle + "s -1\n"), "test.obj:4: s needs a smoothing group number, 'off' or 'on'; found '-1'");
   EXPECT_EQ(obj_error(triangle + "s 99999999999\n"),
-            "test.obj:4: s needs a smoothing group number or 'off'; found '99999999999'");
+            "test.obj:4: s needs a smoothing group number, 'off' or 'on'; found '99999999999'");
   EXPECT_EQ(obj_error(triangle + "s 1 2\n"), "test.obj:4: s takes one smoothing group");
   EXPECT_EQ(obj_error("mtllib\n" + triangle), "test.obj:1: mtllib needs a file name");
 }

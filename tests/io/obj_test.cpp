@@ -262,6 +262,23 @@ TEST(ObjRead, GroupsObjectsMaterialsSmoothingGroups) {
   expect_same(mesh.material_libraries, {"a.mtl", "b c.mtl"}, "material_libraries");
 }
 
+// Exporters write `s on` (and mixed case); Blender's importer takes anything but off and 0 as
+// smooth. On is group 1, and writes back as `s 1` (and off, in any case, as `s off`).
+TEST(ObjRead, SmoothingOnIsGroupOneInAnyCaseAndWritesBackAsOne) {
+  const std::string triangles = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  const Mesh mesh =
+      read_text(triangles + "s on\nf 1 2 3\ns OFF\nf 1 3 2\ns On\nf 2 1 3\ns 4\nf 3 2 1\ns Off\nf 1 2 3\n");
+  expect_same(mesh.face_smoothing_groups, {1, 0, 1, 4, 0}, "face_smoothing_groups");
+  const std::string written = written_obj(mesh);
+  std::vector<std::string> statements;
+  for (std::size_t at = written.find("\ns "); at != std::string::npos; at = written.find("\ns ", at + 1))
+    statements.push_back(written.substr(at + 1, written.find('\n', at + 1) - at - 1));
+  expect_same(statements, {"s 1", "s off", "s 1", "s 4", "s off"}, "written s statements");
+  expect_same(read_text(written).face_smoothing_groups, mesh.face_smoothing_groups, "round trip");
+  EXPECT_EQ(error_of([&] { read_text(triangles + "s onn\nf 1 2 3\n"); }),
+            "test.obj:4: s needs a smoothing group number, 'off' or 'on'; found 'onn'");
+}
+
 TEST(ObjRead, GroupsFromGOnlyLeaveGroupIsObjectEmpty) {
   const Mesh mesh = read_text("v 0 0 0\nv 1 0 0\nv 0 1 0\ng one\nf 1 2 3\ng two words\nf 3 2 1\n");
   expect_same(mesh.face_groups, {0, 1}, "face_groups");

@@ -58,7 +58,7 @@ endif()
 file(GLOB NK_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 add_library(nk_core STATIC ${NK_CORE_SOURCES})
 target_include_directories(nk_core PUBLIC include)
-target_link_libraries(nk_core PUBLIC TBB::tbb PRIVATE nk_warnings)
+target_link_libraries(nk_core PUBLIC TBB::tbb PRIVATE nk_warnings meshoptimizer::meshoptimizer)
 
 # io: file formats
 file(GLOB NK_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
@@ -73,7 +73,7 @@ target_link_libraries(nk_generate PUBLIC nk_core PRIVATE nk_warnings)
 # the CLI
 file(GLOB NK_APP_SOURCES CONFIGURE_DEPENDS apps/normalkit/*.cpp)
 add_executable(normalkit ${NK_APP_SOURCES})
-target_link_libraries(normalkit PRIVATE nk_io nk_generate nk_core nk_warnings CLI11::CLI11 fmt::fmt TBB::tbb meshoptimizer::meshoptimizer)
+target_link_libraries(normalkit PRIVATE nk_io nk_generate nk_core nk_warnings CLI11::CLI11 fmt::fmt TBB::tbb)
 set_target_properties(normalkit PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 if(NK_BUILD_TESTS)

@@ -1,4 +1,5 @@
-// Splitting vertices for the GPU: one vertex per distinct (vertex, normal, texcoord) tuple.
+// Splitting vertices for the GPU: one vertex per distinct (vertex, normal, texcoord) tuple;
+// and merging them back: one vertex per distinct whole vertex tuple (merge_identical_vertices).
 //
 // A GPU vertex buffer holds one value of each attribute per vertex, but a mesh with sharp edges
 // has corners of one vertex that need different normals (and OBJ-style meshes have corners with
@@ -73,6 +74,36 @@ SplitMesh split_vertices(Mesh mesh, std::span<const Vec3> corner_normals);
 // input numbering. The CLI's --reorder uses it with meshoptimizer's vertex-fetch order (vertices
 // in order of first use by the faces), which makes every per-vertex pass cache-friendly.
 Mesh renumber_vertices(Mesh mesh, std::span<const std::uint32_t> new_to_old);
+
+// Merging identical vertices: the inverse of a split, for meshes that came with more vertices
+// than they need (a triangle soup: an STL-like OBJ or PLY with three vertices per triangle).
+// Two vertices merge when their whole per-vertex tuple is identical: position, per-vertex
+// normal, per-vertex texcoords and every vertex property (list properties compare their whole
+// lists, length included). "Identical" is as for split_vertices: the bits of every float and
+// double are equal, with +0.0 and -0.0 counting as equal; no tolerance. So UV-seam duplicates
+// (different texcoords) and the copies a crease split made (different normals) stay apart.
+// Per-corner streams (normal_indices, texcoord_indices) belong to corners, not vertices: they
+// take no part and are kept as they are.
+//
+//   - New vertices are numbered in order of first occurrence in the input order, and each takes
+//     the values of its first occurrence (new_to_old[n] = the lowest input vertex merged into n).
+//     Vertices no face uses are merged like any other.
+//   - Faces keep their order and their corner order; only the indices change.
+//   - What names vertices outside the faces follows them (renumber_vertex_references), unlike
+//     split_vertices and renumber_vertices: a merge maps every input vertex to exactly one vertex.
+//
+// The search is meshoptimizer's meshopt_generateVertexRemapMulti over the packed tuples (chained
+// over several calls when a tuple exceeds its 16 streams of 256 bytes). The CLI's --weld uses
+// it after the normals. Validates the mesh and the attribute sizes (nk::Error).
+Mesh merge_identical_vertices(Mesh mesh, std::vector<std::uint32_t>* new_to_old = nullptr);
+
+// Vertex references outside the faces, rewritten to new numbers: vertex v becomes old_to_new[v].
+// These are the vertex indices of OBJ `l` and `p` statements in mesh.obj_extra_statements (kept
+// absolute by the reader; the texcoord part of `l v/t` is left alone) and the vertex1 / vertex2
+// properties of a PLY element "edge" (the PLY format's own convention). A reference that names
+// no vertex of old_to_new is left as it is. For callers that renumber vertices themselves, as the
+// CLI does after a split (each vertex to its first copy) before merging.
+void renumber_vertex_references(Mesh& mesh, std::span<const std::uint32_t> old_to_new);
 
 // The vertex-fetch order: vertices in order of first use by the faces' corners, then the
 // vertices no face uses, in their input order. As new_to_old, for renumber_vertices. The same

@@ -1,4 +1,6 @@
-// `normalkit info IN`: what a mesh file holds and what shape its topology is in.
+// `normalkit info IN`: what a mesh file holds and what shape its topology is in. Reading and the
+// analysis report progress on stderr when they run longer than a second (progress.hpp), as the
+// phases of `normalkit normals` do.
 #include <algorithm>
 #include <cstdio>
 #include <limits>
@@ -6,6 +8,7 @@
 #include "commands.hpp"
 #include "normalkit/analysis.hpp"
 #include "normalkit/io.hpp"
+#include "progress.hpp"
 
 namespace nk::cli {
 namespace {
@@ -25,8 +28,9 @@ void print_attributes(const Mesh& mesh) {
 }
 
 void run_info(const std::string& input) {
-  const Mesh mesh = read_mesh(input);
-  const MeshReport report = analyze(mesh.view());
+  Timings timings;
+  const Mesh mesh = timings.run("read", "reading " + input, [&] { return read_mesh(input); });
+  const MeshReport report = timings.run("analyze", "analysing " + input, [&] { return analyze(mesh.view()); });
   std::printf("file                %s\n", input.c_str());
   std::printf("vertices            %zu\n", mesh.vertex_count());
   std::printf("faces               %zu (%zu triangles, %zu polygons)\n", mesh.face_count(), report.triangles,

@@ -1,28 +1,28 @@
 // `normalkit normals IN -o OUT`: read a mesh, compute normals, write it back with them.
 //
 // By default the normals are vertex normals (normals.hpp). With a sharp-feature option
-// (--crease, --smoothing-groups, --sharp-edges, --weighted-normal) they are corner normals
-// (corners.hpp), and the mesh is written with its vertices split where their corners' normals
-// differ (split.hpp), so that any viewer shows the sharp edges: faces keep their input order and
-// corner order. Before the normals, --weld-tolerance welds the mesh (weld.hpp), --orient
-// repairs its winding (orient.hpp) and --reorder renumbers the vertices for locality (split.hpp);
-// --orient is the only option that changes faces.
+// (--crease, --smoothing-groups, --sharp-edges, --flat-faces, --smooth-non-manifold,
+// --weighted-normal) they are corner normals (corners.hpp), and the mesh is written with its
+// vertices split where their corners' normals differ (split.hpp), so that any viewer shows the
+// sharp edges: faces keep their input order and corner order. Before the normals,
+// --weld-tolerance welds the mesh (weld.hpp), --orient repairs its winding (orient.hpp) and
+// --reorder renumbers the vertices for locality (split.hpp); --orient is the only option that
+// changes faces. After them, --weld merges the vertices whose whole tuple (position, normal,
+// texcoord, properties) is identical (merge_identical_vertices), so a triangle soup comes out
+// indexed: the cube as 8 vertices smooth, 24 with creases.
 //
 // Everything the input held survives into OUT as far as OUT's format can store it; the normals
 // replace any the input had. Output is written to a temporary file and renamed into place.
-// Usage errors (bad flags, a malformed --weighted-normal) exit 1 while parsing; input errors,
-// a malformed --sharp-edges file among them, are nk::Error and exit 2.
+// Usage errors (bad flags, a malformed --weighted-normal, face-influence without
+// --face-strength) exit 1 while parsing; input errors, a malformed list file among them
+// (sharp_inputs.hpp), are nk::Error and exit 2.
 #include <algorithm>
 #include <array>
-#include <cctype>
 #include <charconv>
-#include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <stdexcept>
-#include <string_view>
 #include <vector>
 
 #include <fmt/format.h>
@@ -38,6 +38,7 @@
 #include "normalkit/split.hpp"
 #include "normalkit/weld.hpp"
 #include "progress.hpp"
+#include "sharp_inputs.hpp"
 
 namespace nk::cli {
 namespace {
@@ -54,143 +55,39 @@ struct NormalsArguments {
   std::optional<float> crease_degrees;
   bool smoothing_groups = false;
   std::string sharp_edges_file;
+  std::string flat_faces_file;
+  bool smooth_non_manifold = false;
+  std::string face_strength_file;
   std::optional<double> weld_tolerance;
   bool orient = false;
   bool reorder = false;
   std::string weighted_normal;  // the spec as given; empty: not given
 
   bool sharp_mode() const {
-    return crease_degrees || smoothing_groups || !sharp_edges_file.empty() || !weighted_normal.empty();
+    return crease_degrees || smoothing_groups || !sharp_edges_file.empty() || !flat_faces_file.empty() ||
+           smooth_non_manifold || !weighted_normal.empty();
   }
 };
-
-// --- --weighted-normal mode=...,weight=N,threshold=X,keep-sharp ------------------------------
-
-// Throws std::invalid_argument naming the bad item; CLI11 turns it into a usage error.
-WeightedNormalOptions parse_weighted_normal(const std::string& spec) {
-  WeightedNormalOptions options;
-  std::vector<std::string> seen;
-  std::size_t begin = 0;
-  while (begin <= spec.size()) {
-    const std::size_t end = std::min(spec.find(',', begin), spec.size());
-    const std::string item = spec.substr(begin, end - begin);
-    begin = end + 1;
-    const std::size_t equals = item.find('=');
-    const std::string key = item.substr(0, equals), value = equals == std::string::npos ? "" : item.substr(equals + 1);
-    if (key.empty()) throw std::invalid_argument("empty item in '" + spec + "'");
-    if (std::find(seen.begin(), seen.end(), key) != seen.end()) throw std::invalid_argument(key + " given twice");
-    seen.push_back(key);
-    const bool has_value = equals != std::string::npos;
-    if (key == "keep-sharp" && !has_value) {
-      options.keep_sharp = true;
-    } else if (key == "mode" && has_value) {
-      if (value == "face-area")
-        options.mode = WeightedNormalMode::FaceArea;
-      else if (value == "corner-angle")
-        options.mode = WeightedNormalMode::CornerAngle;
-      else if (value == "face-area-angle")
-        options.mode = WeightedNormalMode::FaceAreaAndAngle;
-      else
-        throw std::invalid_argument("mode must be face-area, corner-angle or face-area-angle, not '" + value + "'");
-    } else if (key == "weight" && has_value) {
-      int weight = 0;
-      const auto [rest, error] = std::from_chars(value.data(), value.data() + value.size(), weight);
-      if (error != std::errc() || rest != value.data() + value.size() || weight < 1 || weight > 100)
-        throw std::invalid_argument("weight must be an integer in 1..100, not '" + value + "'");
-      options.weight = weight;
-    } else if (key == "threshold" && has_value) {
-      float threshold = 0;
-      const auto [rest, error] = std::from_chars(value.data(), value.data() + value.size(), threshold);
-      if (error != std::errc() || rest != value.data() + value.size() || !(threshold >= 0) || !std::isfinite(threshold))
-        throw std::invalid_argument("threshold must be a number >= 0, not '" + value + "'");
-      options.threshold = threshold;
-    } else {
-      throw std::invalid_argument(
-          "unknown item '" + item +
-          "' (expected mode=face-area|corner-angle|face-area-angle, weight=N, threshold=X, keep-sharp)");
-    }
-  }
-  return options;
-}
-
-const char* to_string(WeightedNormalMode mode) {
-  switch (mode) {
-    case WeightedNormalMode::FaceArea: return "face-area";
-    case WeightedNormalMode::CornerAngle: return "corner-angle";
-    case WeightedNormalMode::FaceAreaAndAngle: return "face-area-angle";
-  }
-  return "?";
-}
-
-// --- --sharp-edges FILE: "a b" per line, 0-based vertex indices, '#' starts a comment --------
-
-struct ListedEdge {
-  std::array<std::uint32_t, 2> edge;
-  std::size_t line;
-};
-
-std::optional<std::uint32_t> parse_index(std::string_view token) {
-  std::uint32_t value = 0;
-  const auto [rest, error] = std::from_chars(token.data(), token.data() + token.size(), value);
-  if (error != std::errc() || rest != token.data() + token.size()) return std::nullopt;
-  return value;
-}
-
-std::vector<std::string_view> split_words(std::string_view text) {
-  std::vector<std::string_view> words;
-  std::size_t k = 0;
-  while (k < text.size()) {
-    while (k < text.size() && std::isspace(static_cast<unsigned char>(text[k]))) ++k;
-    const std::size_t start = k;
-    while (k < text.size() && !std::isspace(static_cast<unsigned char>(text[k]))) ++k;
-    if (k > start) words.push_back(text.substr(start, k - start));
-  }
-  return words;
-}
-
-std::vector<ListedEdge> read_sharp_edges(const std::string& path) {
-  std::ifstream file(path);
-  if (!file) throw Error(path + ": cannot open the sharp edge list");
-  std::vector<ListedEdge> edges;
-  std::string line;
-  for (std::size_t number = 1; std::getline(file, line); ++number) {
-    const std::string_view content = std::string_view(line).substr(0, line.find('#'));
-    const std::vector<std::string_view> words = split_words(content);
-    if (words.empty()) continue;
-    const auto a = words.size() == 2 ? parse_index(words[0]) : std::nullopt;
-    const auto b = words.size() == 2 ? parse_index(words[1]) : std::nullopt;
-    if (!a || !b)
-      throw Error(fmt::format("{}:{}: expected two vertex indices (0-based) separated by space, found '{}'", path,
-                              number, std::string(content)));
-    if (*a == *b)
-      throw Error(fmt::format("{}:{}: an edge needs two different vertices, found {} {}", path, number, *a, *b));
-    edges.push_back({{*a, *b}, number});
-  }
-  return edges;
-}
-
-// Checks the listed indices against the mesh as read; with a weld, maps them to welded vertices
-// (pairs that collapse into one vertex are dropped).
-std::vector<std::array<std::uint32_t, 2>> resolve_sharp_edges(const std::vector<ListedEdge>& listed,
-                                                              const std::string& path, std::size_t vertex_count,
-                                                              const Weld* weld) {
-  std::vector<std::array<std::uint32_t, 2>> edges;
-  for (const ListedEdge& e : listed) {
-    for (const std::uint32_t v : e.edge)
-      if (v >= vertex_count)
-        throw Error(
-            fmt::format("{}:{}: vertex {} is out of range: the mesh has {} vertices", path, e.line, v, vertex_count));
-    std::array<std::uint32_t, 2> edge = e.edge;
-    if (weld) edge = {weld->remap[edge[0]], weld->remap[edge[1]]};
-    if (edge[0] != edge[1]) edges.push_back(edge);
-  }
-  return edges;
-}
 
 // --- the run ---------------------------------------------------------------------------------
 
+// The list files, read before the mesh (they are small, so a bad one fails before a long read),
+// and what they become once the mesh is there.
+struct ListedInputs {
+  std::vector<ListedEdge> edges;
+  std::vector<ListedFace> flat_faces;
+  std::vector<ListedFace> face_strengths;
+  // Per face (empty when not given), and the sharp edges in the numbering of the mesh.
+  std::vector<std::uint8_t> flat;
+  std::vector<std::uint8_t> strength;
+  std::vector<std::array<std::uint32_t, 2>> sharp_edges;
+};
+
 struct Summary {
-  std::size_t input_vertices = 0;
+  std::size_t read_vertices = 0;    // as read
+  std::size_t input_vertices = 0;   // before the normals (after --weld-tolerance)
+  std::size_t split_vertices = 0;   // after the split (sharp mode, or UV seams)
+  std::size_t merged_vertices = 0;  // removed by --weld's merge
   std::size_t welded_by_tolerance = 0;
   std::optional<OrientReport> orientation;
   Diagnostics vertex;                       // vertex-normal mode
@@ -223,8 +120,7 @@ void reorder_vertices(Mesh& mesh, std::vector<std::array<std::uint32_t, 2>>& sha
   for (auto& edge : sharp_edges) edge = {old_to_new[edge[0]], old_to_new[edge[1]]};
 }
 
-SharpFeatures sharp_features(const NormalsArguments& arguments, const Mesh& mesh,
-                             std::span<const std::array<std::uint32_t, 2>> edges) {
+SharpFeatures sharp_features(const NormalsArguments& arguments, const Mesh& mesh, const ListedInputs& listed) {
   SharpFeatures sharp;
   sharp.crease_angle_degrees = arguments.crease_degrees;
   if (arguments.smoothing_groups) {
@@ -233,13 +129,30 @@ SharpFeatures sharp_features(const NormalsArguments& arguments, const Mesh& mesh
                    arguments.input.c_str());
     sharp.smoothing_groups = mesh.face_smoothing_groups;
   }
-  sharp.sharp_edges = edges;
+  sharp.sharp_edges = listed.sharp_edges;
+  sharp.flat_faces = listed.flat;
+  sharp.sharp_non_manifold = !arguments.smooth_non_manifold;
   return sharp;
+}
+
+// The split (split.hpp), with what names vertices outside the faces (OBJ l/p, PLY edges) moved
+// to each vertex's first copy, which split_vertices leaves to its caller. Returns the vertex count.
+std::size_t split_mesh(Mesh& mesh, std::span<const Vec3> corner_normals) {
+  SplitMesh split = split_vertices(std::move(mesh), corner_normals);
+  if (!split.mesh.obj_extra_statements.empty() || !split.mesh.extra_elements.empty()) {
+    // new_to_old is non-decreasing and names every input vertex at least once.
+    std::vector<std::uint32_t> first_copy(split.new_to_old.empty() ? 0 : split.new_to_old.back() + 1);
+    for (std::size_t n = split.new_to_old.size(); n-- > 0;) first_copy[split.new_to_old[n]] = std::uint32_t(n);
+    renumber_vertex_references(split.mesh, first_copy);
+  }
+  mesh = std::move(split.mesh);
+  return mesh.vertex_count();
 }
 
 // Corner normals (or Blender's weighted normals), then the split. Returns the diagnostics.
 CornerDiagnostics compute_corner_normals(const NormalsArguments& arguments, const NormalOptions& options,
-                                         const SharpFeatures& sharp, Mesh& mesh, Timings& timings) {
+                                         const SharpFeatures& sharp, std::span<const std::uint8_t> face_strength,
+                                         Mesh& mesh, Summary& summary, Timings& timings) {
   // Uninitialised: every corner is written (CornerNormals.EveryCornerIsWrittenWhateverItHeldBefore),
   // in parallel, so the 12 bytes per corner are faulted in by the threads that fill them rather
   // than zeroed first on one thread.
@@ -247,8 +160,9 @@ CornerDiagnostics compute_corner_normals(const NormalsArguments& arguments, cons
   const std::span<Vec3> normals(buffer.get(), mesh.indices.size());
   const CornerDiagnostics diagnostics = timings.run("normals", "computing corner normals", [&] {
     if (!arguments.weighted_normal.empty()) {
-      WeightedNormalOptions weighted = parse_weighted_normal(arguments.weighted_normal);
+      WeightedNormalOptions weighted = parse_weighted_normal(arguments.weighted_normal).options;
       weighted.sharp = sharp;
+      weighted.face_strength = face_strength;
       weighted.weld = options.weld;
       weighted.strict = options.strict;
       return weighted_normals(mesh.view(), normals, weighted);
@@ -257,15 +171,16 @@ CornerDiagnostics compute_corner_normals(const NormalsArguments& arguments, cons
         .weighting = options.weighting, .sharp = sharp, .weld = options.weld, .strict = options.strict};
     return corner_normals(mesh.view(), normals, corner);
   });
-  timings.run("split", "splitting vertices", [&] { mesh = split_vertices(std::move(mesh), normals).mesh; });
+  summary.split_vertices = timings.run("split", "splitting vertices", [&] { return split_mesh(mesh, normals); });
   return diagnostics;
 }
 
 std::string describe_normals(const NormalsArguments& arguments, const NormalOptions& options) {
   if (!arguments.weighted_normal.empty()) {
-    const WeightedNormalOptions w = parse_weighted_normal(arguments.weighted_normal);
-    return fmt::format("weighted normals ({}, weight {}, threshold {}{})", to_string(w.mode), w.weight, w.threshold,
-                       w.keep_sharp ? ", keep sharp" : "");
+    const WeightedNormalSpec spec = parse_weighted_normal(arguments.weighted_normal);
+    const WeightedNormalOptions& w = spec.options;
+    return fmt::format("weighted normals ({}, weight {}, threshold {}{}{})", to_string(w.mode), w.weight, w.threshold,
+                       w.keep_sharp ? ", keep sharp" : "", spec.face_influence ? ", face influence" : "");
   }
   return fmt::format("{}-weighted {}normals", to_string(options.weighting), arguments.sharp_mode() ? "corner " : "");
 }
@@ -293,6 +208,7 @@ void print_notes(const Summary& s) {
 
 void print_stats(const Mesh& mesh, const NormalsArguments& arguments, const NormalOptions& options, const Summary& s,
                  const Timings& timings) {
+  std::fprintf(stderr, "input vertices      %zu\n", s.read_vertices);
   std::fprintf(stderr, "vertices            %zu\n", mesh.vertex_count());
   std::fprintf(stderr, "faces               %zu\n", mesh.face_count());
   std::fprintf(stderr, "weighting           %s\n",
@@ -300,11 +216,13 @@ void print_stats(const Mesh& mesh, const NormalsArguments& arguments, const Norm
   if (s.corner) {
     const CornerDiagnostics& d = *s.corner;
     std::fprintf(stderr, "unsplit vertices    %zu\n", s.input_vertices);
-    std::fprintf(stderr, "added by split      %zu\n", mesh.vertex_count() - s.input_vertices);
+    std::fprintf(stderr, "added by split      %zu\n", s.split_vertices - s.input_vertices);
     std::fprintf(stderr, "smooth fans         %zu\n", d.fans);
-    std::fprintf(stderr, "sharp edges         %zu (crease %zu, smoothing groups %zu, listed %zu, non-manifold %zu)\n",
+    std::fprintf(stderr,
+                 "sharp edges         %zu (crease %zu, smoothing groups %zu, listed %zu, flat faces %zu, non-manifold "
+                 "%zu%s)\n",
                  d.edges.sharp, d.edges.by_crease_angle, d.edges.by_smoothing_group, d.edges.by_list,
-                 d.edges.non_manifold);
+                 d.edges.by_flat_face, d.edges.non_manifold, arguments.smooth_non_manifold ? " kept smooth" : "");
     if (!arguments.sharp_edges_file.empty())
       std::fprintf(stderr, "listed edges        %zu (%zu not in the mesh)\n", s.listed_edges, d.edges.unmatched_listed);
     std::fprintf(stderr, "degenerate faces    %zu\n", d.degenerate_faces);
@@ -316,7 +234,10 @@ void print_stats(const Mesh& mesh, const NormalsArguments& arguments, const Norm
     std::fprintf(stderr, "cancelled vertices  %zu\n", s.vertex.cancelled_vertices);
   }
   const std::size_t welded = s.welded_by_tolerance + (s.corner ? s.corner->welded_vertices : s.vertex.welded_vertices);
-  if (options.weld) std::fprintf(stderr, "welded vertices     %zu\n", welded);
+  if (options.weld) {
+    std::fprintf(stderr, "welded vertices     %zu\n", welded);
+    std::fprintf(stderr, "merged vertices     %zu\n", s.merged_vertices);
+  }
   if (s.orientation) {
     std::fprintf(stderr, "flipped faces       %zu\n", s.orientation->flipped_faces);
     std::fprintf(stderr, "oriented components %zu\n", s.orientation->components.size());
@@ -336,15 +257,16 @@ void run_normals(const NormalsArguments& arguments) {
   options.weld = arguments.weld;
   options.strict = arguments.strict;
   format_from_path(arguments.output);  // fail on a bad output name before the work
-  // The edge list is small: read it first, so that a bad one fails before a long read.
-  const std::vector<ListedEdge> listed =
-      arguments.sharp_edges_file.empty() ? std::vector<ListedEdge>{} : read_sharp_edges(arguments.sharp_edges_file);
+  ListedInputs listed;
+  if (!arguments.sharp_edges_file.empty()) listed.edges = read_sharp_edges(arguments.sharp_edges_file);
+  if (!arguments.flat_faces_file.empty()) listed.flat_faces = read_flat_faces(arguments.flat_faces_file);
+  if (!arguments.face_strength_file.empty()) listed.face_strengths = read_face_strengths(arguments.face_strength_file);
 
   Timings timings;
   Mesh mesh = timings.run("read", "reading " + arguments.input, [&] { return read_mesh(arguments.input); });
   Summary summary;
-  summary.input_vertices = mesh.vertex_count();
-  summary.listed_edges = listed.size();
+  summary.read_vertices = mesh.vertex_count();
+  summary.listed_edges = listed.edges.size();
   std::optional<Weld> weld;
   if (arguments.weld_tolerance) {
     weld = timings.run("weld", "welding",
@@ -352,16 +274,23 @@ void run_normals(const NormalsArguments& arguments) {
     apply_weld(*weld, mesh);
     summary.welded_by_tolerance = weld->merged();
   }
-  std::vector<std::array<std::uint32_t, 2>> sharp_edges =
-      resolve_sharp_edges(listed, arguments.sharp_edges_file, summary.input_vertices, weld ? &*weld : nullptr);
+  // Faces keep their numbers through every step before the normals; vertices follow the weld.
+  listed.sharp_edges =
+      resolve_sharp_edges(listed.edges, arguments.sharp_edges_file, summary.read_vertices, weld ? &*weld : nullptr);
+  if (!arguments.flat_faces_file.empty())
+    listed.flat = per_face_values(listed.flat_faces, arguments.flat_faces_file, mesh.face_count(), 0);
+  if (!arguments.face_strength_file.empty())
+    listed.strength = per_face_values(listed.face_strengths, arguments.face_strength_file, mesh.face_count(), 1);
   if (arguments.orient)
     summary.orientation = timings.run("orient", "orienting faces", [&] { return orient_mesh(mesh, arguments.weld); });
-  if (arguments.reorder) timings.run("reorder", "reordering vertices", [&] { reorder_vertices(mesh, sharp_edges); });
+  if (arguments.reorder)
+    timings.run("reorder", "reordering vertices", [&] { reorder_vertices(mesh, listed.sharp_edges); });
   summary.input_vertices = mesh.vertex_count();
+  summary.split_vertices = mesh.vertex_count();
 
   if (arguments.sharp_mode()) {
-    summary.corner =
-        compute_corner_normals(arguments, options, sharp_features(arguments, mesh, sharp_edges), mesh, timings);
+    summary.corner = compute_corner_normals(arguments, options, sharp_features(arguments, mesh, listed),
+                                            listed.strength, mesh, summary, timings);
   } else {
     std::vector<Vec3> normals(mesh.vertex_count());
     summary.vertex =
@@ -373,8 +302,15 @@ void run_normals(const NormalsArguments& arguments) {
       // corners carry different texcoords (UV seams), so nothing is lost in the conversion.
       std::vector<Vec3> corner_normals(mesh.indices.size());
       for (std::size_t c = 0; c < corner_normals.size(); ++c) corner_normals[c] = mesh.normals[mesh.indices[c]];
-      timings.run("split", "splitting UV seams", [&] { mesh = split_vertices(std::move(mesh), corner_normals).mesh; });
+      summary.split_vertices =
+          timings.run("split", "splitting UV seams", [&] { return split_mesh(mesh, corner_normals); });
     }
+  }
+  if (arguments.weld) {
+    // The normals agree wherever positions do (welded adjacency) unless a sharp feature split
+    // them: merging the identical tuples gives the smallest mesh that shades the same.
+    timings.run("merge", "merging identical vertices", [&] { mesh = merge_identical_vertices(std::move(mesh)); });
+    summary.merged_vertices = summary.split_vertices - mesh.vertex_count();
   }
   release_scratch_memory();  // the computing is done: the pool's scratch would only add to the peak
   timings.run("write", "writing " + arguments.output, [&] { write_mesh(arguments.output, mesh); });
@@ -382,6 +318,20 @@ void run_normals(const NormalsArguments& arguments) {
               mesh.face_count(), describe_normals(arguments, options).c_str(), arguments.output.c_str());
   print_notes(summary);
   if (arguments.stats) print_stats(mesh, arguments, options, summary, timings);
+}
+
+// CLI11's PositiveNumber says "Value 0 not in range 0 to 1.797693e+308"; CLI11 puts the
+// option's name before this message ("--threads: must be a positive integer, not '0'").
+CLI::Validator positive_integer() {
+  return CLI::Validator(
+      [](const std::string& text) {
+        int value = 0;
+        const auto [rest, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+        if (error != std::errc() || rest != text.data() + text.size() || value < 1)
+          return "must be a positive integer, not '" + text + "'";
+        return std::string();
+      },
+      "POSITIVE");
 }
 
 }  // namespace
@@ -400,7 +350,8 @@ Command add_normals_command(CLI::App& app) {
           ->check(CLI::IsMember({"uniform", "angle", "area", "max", "inv-edge", "inv-sqrt-edge", "area-angle"}));
   CLI::Option* weld = command->add_flag("--weld", arguments->weld, "Vertices at identical positions share one normal");
   command->add_option("--threads", arguments->threads, "Worker threads (default: all cores)")
-      ->check(CLI::PositiveNumber);
+      ->type_name("N")
+      ->check(positive_integer());
   command->add_flag("--strict", arguments->strict, "Fail on degenerate faces, isolated or cancelled vertices");
   command->add_flag("--stats", arguments->stats, "Print counts, diagnostics and phase times to stderr");
 
@@ -417,9 +368,15 @@ Command add_normals_command(CLI::App& app) {
                    "Text file of sharp edges: two 0-based vertex indices per line, '#' starts a comment")
       ->type_name("FILE");
   command
+      ->add_option("--flat-faces", arguments->flat_faces_file,
+                   "Text file of flat faces (every edge sharp): one 0-based face index per line, '#' starts a comment")
+      ->type_name("FILE");
+  command->add_flag("--smooth-non-manifold", arguments->smooth_non_manifold,
+                    "Edges with more than two faces are not sharp by themselves (default: they are)");
+  command
       ->add_option("--weighted-normal", arguments->weighted_normal,
                    "Blender's Weighted Normal: mode=face-area|corner-angle|face-area-angle,weight=N (1..100),"
-                   "threshold=X,keep-sharp (any subset, comma separated)")
+                   "threshold=X,keep-sharp,face-influence (any subset, comma separated)")
       ->type_name("SPEC")
       ->check([](const std::string& spec) {
         try {
@@ -430,6 +387,11 @@ Command add_normals_command(CLI::App& app) {
         }
       })
       ->excludes(weighting);
+  command
+      ->add_option("--face-strength", arguments->face_strength_file,
+                   "With --weighted-normal face-influence: text file of 'FACE weak|medium|strong' lines (0-based "
+                   "faces; unlisted faces are medium)")
+      ->type_name("FILE");
   // Repairs, before the normals.
   command
       ->add_option("--weld-tolerance", arguments->weld_tolerance,
@@ -442,6 +404,17 @@ Command add_normals_command(CLI::App& app) {
   command->add_flag("--reorder", arguments->reorder,
                     "Renumber vertices in order of first use by the faces (faster on scattered vertex orders; "
                     "faces keep their order)");
+  // face-influence and --face-strength only make sense together: each without the other is a
+  // usage error, found once every option is parsed.
+  command->final_callback([arguments] {
+    const bool influence =
+        !arguments->weighted_normal.empty() && parse_weighted_normal(arguments->weighted_normal).face_influence;
+    if (influence && arguments->face_strength_file.empty())
+      throw CLI::ValidationError("--weighted-normal",
+                                 "face-influence needs --face-strength FILE (the faces' strengths)");
+    if (!influence && !arguments->face_strength_file.empty())
+      throw CLI::ValidationError("--face-strength", "needs --weighted-normal with face-influence");
+  });
   return [arguments] { run_normals(*arguments); };
 }
 

@@ -121,7 +121,9 @@ TEST_F(SharpCli, ListedSharpEdgesCutOffTheTop) {
     std::size_t up = 0;
     for (std::size_t v = 0; v < out.vertex_count(); ++v) {
       up += out.normals[v] == nk::Vec3{0, 0, 1};
-      if (out.normals[v] == nk::Vec3{0, 0, 1}) EXPECT_EQ(out.positions[v].z, 1.0f) << extra;  // the top, only
+      if (out.normals[v] == nk::Vec3{0, 0, 1}) {
+        EXPECT_EQ(out.positions[v].z, 1.0f) << extra;  // the top, only
+      }
     }
     EXPECT_EQ(up, 4u) << extra;
   }

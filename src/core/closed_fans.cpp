@@ -3,9 +3,12 @@
 #include "closed_fans.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <numeric>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -15,6 +18,7 @@
 #include <tbb/task_arena.h>
 
 #include "corner_terms.hpp"
+#include "fan_terms.hpp"
 #include "mesh_scan.hpp"
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/topology.hpp"
@@ -38,6 +42,10 @@ constexpr float min_turn = 1e-4f;
 constexpr int max_word_arrays = 8;
 // At most 1/8 of the vertices grouped: they get corner lists of their own, not a Topology.
 constexpr std::size_t few_grouped_divisor = 8;
+
+// Vertices per chunk of the verdict and of the list of grouped vertices (fixed: the list comes
+// out the same, ascending, on any number of threads).
+constexpr std::size_t vertex_chunk = std::size_t(1) << 14;
 
 // splitmix64's output function (Steele, Lea and Flood, "Fast splittable pseudorandom number
 // generators", OOPSLA 2014): a bijection of 64-bit integers whose outputs look independent.
@@ -161,7 +169,8 @@ struct FacePass {
 // the sums, every range rescanned the blocks of faces that reach into it -- on the 5.2 M sphere,
 // 2234 block visits for 1280 blocks with 8 ranges -- and two threads took 80-95 ms against 70
 // for one.
-std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertices, std::uint8_t* grouped) {
+std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertices, std::uint8_t* grouped,
+                     std::vector<std::size_t>& chunk_starts) {
   using States = LargeBuffer<FanState>;
   tbb::enumerable_thread_specific<States> per_thread([vertices] {
     States states = make_large_buffer<FanState>(vertices);
@@ -182,19 +191,222 @@ std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertic
     tbb::task_arena(max_word_arrays).execute(run);
   std::vector<const FanState*> arrays;
   for (const States& states : per_thread) arrays.push_back(states.get());
-  return tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, vertices, 1 << 14), std::size_t(0),
-      [&](const auto& range, std::size_t fans) {
-        for (std::size_t v = range.begin(); v < range.end(); ++v) {
-          FanState s = arrays.empty() ? 0 : arrays[0][v];
-          for (std::size_t t = 1; t < arrays.size(); ++t) s = combine(s, arrays[t][v]);
-          // 0: no corners (closed_fans.hpp, step 3).
-          grouped[v] = std::uint8_t(s != 0 && s != crossed_bit);
-          fans += std::size_t(s == crossed_bit);
+  // Per chunk of vertex_chunk vertices, counted at k + 1 and summed: where the chunk's grouped
+  // vertices start in list_grouped's list.
+  const std::size_t chunks = (vertices + vertex_chunk - 1) / vertex_chunk;
+  chunk_starts.assign(chunks + 1, 0);
+  const std::size_t fans = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, chunks, 1), std::size_t(0),
+      [&](const auto& range, std::size_t found) {
+        for (std::size_t k = range.begin(); k < range.end(); ++k) {
+          std::size_t left = 0;
+          const std::size_t end = std::min(vertices, (k + 1) * vertex_chunk);
+          for (std::size_t v = k * vertex_chunk; v < end; ++v) {
+            FanState s = arrays.empty() ? 0 : arrays[0][v];
+            for (std::size_t t = 1; t < arrays.size(); ++t) s = combine(s, arrays[t][v]);
+            // 0: no corners (closed_fans.hpp, step 3).
+            const bool group = s != 0 && s != crossed_bit;
+            grouped[v] = std::uint8_t(group);
+            left += group;
+            found += std::size_t(s == crossed_bit);
+          }
+          chunk_starts[k + 1] = left;
         }
-        return fans;
+        return found;
       },
       std::plus<>());
+  std::partial_sum(chunk_starts.begin(), chunk_starts.end(), chunk_starts.begin());
+  return fans;
+}
+
+// Runs body(i) for i in [0, count), in parallel when the mesh is large enough (mesh_scan.hpp's
+// one size rule).
+template <typename Body>
+void for_each_index(std::size_t count, std::size_t faces, const Body& body) {
+  if (faces < parallel_face_threshold) {
+    for (std::size_t i = 0; i < count; ++i) body(i);
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i < range.end(); ++i) body(i);
+  });
+}
+
+// The vertices with grouped[v] set, ascending, counted and listed chunk by chunk in parallel;
+// with `rank` not null, rank[v] = v's place in the list for each of them (the rest untouched).
+std::vector<std::uint32_t> list_grouped(const std::uint8_t* grouped, std::size_t vertices, std::size_t faces,
+                                        std::uint32_t* rank, std::vector<std::size_t>& chunk_starts) {
+  const std::size_t chunks = (vertices + vertex_chunk - 1) / vertex_chunk;
+  std::vector<std::uint32_t> list(chunk_starts.back());
+  for_each_index(chunks, faces, [&](std::size_t k) {
+    std::size_t at = chunk_starts[k];
+    const std::size_t end = std::min(vertices, (k + 1) * vertex_chunk);
+    for (std::size_t v = k * vertex_chunk; v < end; ++v) {
+      if (!grouped[v]) continue;
+      if (rank) rank[v] = std::uint32_t(at);
+      list[at++] = std::uint32_t(v);
+    }
+  });
+  return list;
+}
+
+// A face with a corner at a grouped vertex, evaluated once: the terms fan_terms.hpp's
+// evaluators give it (the same function, so the same bits as corner_normals(topology, ...)).
+struct GroupedFace {
+  std::uint32_t face;
+  std::uint32_t vertex[3];
+  Vec3 direction, unit;
+  float length;  // 0: zero area (then direction, unit and weights are 0)
+  float weight[3];
+  std::uint32_t grouped_corners;  // bit k: corner k's vertex is grouped
+};
+
+// Step 4 for at most 1/8 of the vertices, without a Topology (closed_fans.hpp). Through a
+// Topology's corner lists each corner of a grouped vertex costs a chain of dependent reads (its
+// list, its face's indices, the positions when the face is not in the small face cache), and
+// each fan normal a store to a random place of the 12-bytes-per-corner output, which stalls the
+// next vertex's loads behind it; on the ridged grid of bench/normals_bench.cpp (56,000 grouped
+// vertices, 2% of all) that visit and the lists took 58 ms of a 215 ms call. Instead, in face
+// order, with no atomic operation and no per-vertex allocation:
+//   1. count: each face with a corner at a grouped vertex gets a bit (one per face); each
+//      block of faces counts such faces and their corners at grouped vertices (blocks whose
+//      vertex bounds hold no grouped vertex are skipped without reading them);
+//   2. fill: each marked face is evaluated once into a table in face order, and each of its
+//      corners at a grouped vertex becomes a record (the vertex's rank, table entry << 2 | k)
+//      at its block's place, so that the records are in corner order;
+//   3. sort: the records, counting-sorted by rank (stable: each vertex's corners stay
+//      ascending, the order the sums need);
+//   4. group: per vertex, its slots are filled from the table and grouped exactly as
+//      corner_normals(topology, ...) does it (group_and_write), each fan normal written beside
+//      the table (3 per entry);
+//   5. write: the table in face order, each grouped corner's normal into the output.
+// Every vertex's result depends only on its own corners, so 1, 2 and N threads give the same
+// bits; the counts are integer sums.
+template <typename Evaluator>
+FanCounts group_listed(const MeshView& mesh, const BlockBounds& bounds, const Evaluator& evaluate,
+                       const SharpRules& rules, std::span<const std::uint32_t> grouped, const std::uint8_t* flags,
+                       const std::uint32_t* rank, std::span<Vec3> out) {
+  const std::size_t faces = mesh.face_count(), blocks = bounds.block_count();
+  const std::uint32_t* const indices = mesh.indices.data();
+  const LargeBuffer<std::uint64_t> marked = make_large_buffer<std::uint64_t>((faces + 63) / 64);
+  // Per block, counted at b + 1 and then summed: where its table entries and records start.
+  std::vector<std::size_t> entry_start(blocks + 1, 0), record_start(blocks + 1, 0);
+  static_assert(faces_per_block % 64 == 0, "a word of marks never spans two blocks");
+
+  // 1.
+  for_each_index(blocks, faces, [&](std::size_t b) {
+    const auto first = std::lower_bound(grouped.begin(), grouped.end(), bounds.min_vertex[b]);
+    if (first == grouped.end() || *first > bounds.max_vertex[b]) return;
+    const std::size_t begin = b * faces_per_block, end = std::min(faces, begin + faces_per_block);
+    std::size_t marked_faces = 0, corners = 0;
+    for (std::size_t w = begin / 64; w * 64 < end; ++w) {
+      std::uint64_t bits = 0;
+      for (std::size_t f = w * 64; f < std::min(end, (w + 1) * 64); ++f) {
+        const std::uint32_t* c = indices + 3 * f;
+        const unsigned here = unsigned(flags[c[0]]) + unsigned(flags[c[1]]) + unsigned(flags[c[2]]);
+        corners += here;
+        bits |= std::uint64_t(here != 0) << (f - w * 64);
+      }
+      marked[w] = bits;
+      marked_faces += std::size_t(std::popcount(bits));
+    }
+    entry_start[b + 1] = marked_faces, record_start[b + 1] = corners;
+  });
+  std::partial_sum(entry_start.begin(), entry_start.end(), entry_start.begin());
+  std::partial_sum(record_start.begin(), record_start.end(), record_start.begin());
+  const std::size_t entries = entry_start.back(), records = record_start.back();
+
+  // 2.
+  struct Record {
+    std::uint32_t rank;
+    std::uint32_t k;
+    std::size_t entry;
+  };
+  const LargeBuffer<GroupedFace> table = make_large_buffer<GroupedFace>(std::max<std::size_t>(entries, 1));
+  const LargeBuffer<Record> unsorted = make_large_buffer<Record>(std::max<std::size_t>(records, 1));
+  for_each_index(blocks, faces, [&](std::size_t b) {
+    std::size_t e = entry_start[b], r = record_start[b];
+    if (e == entry_start[b + 1]) return;
+    const std::size_t begin = b * faces_per_block, end = std::min(faces, begin + faces_per_block);
+    for (std::size_t w = begin / 64; w * 64 < end; ++w) {
+      for (std::uint64_t bits = marked[w]; bits != 0; bits &= bits - 1, ++e) {
+        const std::size_t f = w * 64 + std::size_t(std::countr_zero(bits));
+        GroupedFace& g = table[e];
+        g.face = std::uint32_t(f);
+        g.vertex[0] = indices[3 * f], g.vertex[1] = indices[3 * f + 1], g.vertex[2] = indices[3 * f + 2];
+        if (evaluate(f, g.direction, g.length, g.weight)) {
+          g.unit = unit_direction(g.direction, g.length);
+        } else {
+          g.direction = g.unit = Vec3{}, g.length = 0;
+          g.weight[0] = g.weight[1] = g.weight[2] = 0;
+        }
+        g.grouped_corners = 0;
+        for (std::uint32_t k = 0; k < 3; ++k) {
+          if (!flags[g.vertex[k]]) continue;
+          g.grouped_corners |= 1u << k;
+          unsorted[r++] = {rank[g.vertex[k]], k, e};
+        }
+      }
+    }
+  });
+
+  // 3. Each vertex's list starts at list_start[rank].
+  std::vector<std::uint32_t> list_start(grouped.size() + 1, 0);
+  for (std::size_t r = 0; r < records; ++r) ++list_start[unsorted[r].rank + 1];
+  std::partial_sum(list_start.begin(), list_start.end(), list_start.begin());
+  const LargeBuffer<std::uint64_t> lists = make_large_buffer<std::uint64_t>(std::max<std::size_t>(records, 1));
+  {
+    std::vector<std::uint32_t> cursor(list_start.begin(), list_start.end() - 1);
+    for (std::size_t r = 0; r < records; ++r) {
+      const Record& record = unsorted[r];
+      lists[cursor[record.rank]++] = (std::uint64_t(record.entry) << 2) | record.k;
+    }
+  }
+
+  // 4.
+  const LargeBuffer<Vec3> normals = make_large_buffer<Vec3>(std::max<std::size_t>(3 * entries, 1));
+  auto run = [&](std::size_t first, std::size_t end, FanScratch& s, FanCounts counts) {
+    for (std::size_t v = first; v < end; ++v) {
+      const std::uint64_t* const list = lists.get() + list_start[v];
+      const std::size_t n = list_start[v + 1] - list_start[v];
+      s.resize(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const GroupedFace& g = table[list[i] >> 2];
+        const std::uint32_t k = std::uint32_t(list[i] & 3);
+        FanSlot& slot = s.slots[i];
+        // The slot's corner is where its normal goes: 3 per table entry.
+        slot.corner = std::uint32_t(3 * (list[i] >> 2) + k);
+        slot.face = g.face;
+        s.next[i] = g.vertex[k == 2 ? 0 : k + 1], s.previous[i] = g.vertex[k == 0 ? 2 : k - 1];
+        slot.direction = g.direction, slot.unit = g.unit, slot.length = g.length, slot.weight = g.weight[k];
+        slot.usable = g.length > 0;
+        counts.degenerate_faces += std::size_t(!slot.usable && k == 0);
+      }
+      group_and_write(grouped[v], rules, s, counts, {normals.get(), 3 * entries});
+    }
+    return counts;
+  };
+  FanCounts counts;
+  if (faces < parallel_face_threshold) {
+    FanScratch s;
+    counts = run(0, grouped.size(), s, FanCounts{});
+  } else {
+    tbb::enumerable_thread_specific<FanScratch> scratch;
+    counts = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, grouped.size(), 1024), FanCounts{},
+        [&](const auto& range, FanCounts c) { return run(range.begin(), range.end(), scratch.local(), c); },
+        [](FanCounts a, const FanCounts& b) { return a += b; });
+  }
+
+  // 5.
+  for_each_index(blocks, faces, [&](std::size_t b) {
+    for (std::size_t e = entry_start[b]; e < entry_start[b + 1]; ++e) {
+      const GroupedFace& g = table[e];
+      for (std::uint32_t k = 0; k < 3; ++k)
+        if (g.grouped_corners & (1u << k)) out[3 * std::size_t(g.face) + k] = normals[3 * e + k];
+    }
+  });
+  return counts;
 }
 
 // Step 1: the vertex normals, as vertex_normals has them at every vertex whose sum neither
@@ -250,23 +462,29 @@ std::optional<CornerDiagnostics> corner_normals_without_topology(const MeshView&
   const float cone = one_fan_cone_cos(rules);
   const FacePass pass{mesh.positions.data(), mesh.indices.data(), axis.get(), out.data(), scale, cone * cone};
   const LargeBuffer<std::uint8_t> grouped_flags = make_large_buffer<std::uint8_t>(vertices);
-  const std::size_t fans = fan_pass(pass, faces, vertices, grouped_flags.get());
-  std::vector<std::uint32_t> grouped;
-  for (std::uint32_t v = 0; v < vertices; ++v)
-    if (grouped_flags[v]) grouped.push_back(v);
+  std::vector<std::size_t> chunk_starts;
+  const std::size_t fans = fan_pass(pass, faces, vertices, grouped_flags.get(), chunk_starts);
+  const std::size_t left = chunk_starts.back();
 
-  // Step 4: the rest, grouped as corner_normals(topology, ...) groups them, over the corner
-  // lists of only those vertices while they are few (on the 5.7 M subdivided elephant, 541
-  // vertices: lists in ~10 ms instead of a 35 ms Topology::build), else over a full Topology.
+  // Step 4: the rest, grouped as corner_normals(topology, ...) groups them: in face order
+  // (group_listed) while they are few, else over a full Topology.
   FanCounts counts;
-  if (!grouped.empty()) {
-    const Topology topology = grouped.size() <= vertices / few_grouped_divisor
-                                  ? listed_vertex_topology(mesh, {grouped_flags.get(), vertices})
-                                  : Topology::build_borrowing(mesh, {});
+  const bool few = left <= vertices / few_grouped_divisor;
+  if (left != 0 && few) {
+    const LargeBuffer<std::uint32_t> rank = make_large_buffer<std::uint32_t>(vertices);
+    const std::vector<std::uint32_t> grouped =
+        list_grouped(grouped_flags.get(), vertices, faces, rank.get(), chunk_starts);
+    counts = with_evaluator(mesh, options.weighting, scale, [&](const auto& evaluate) {
+      return group_listed(mesh, bounds, evaluate, rules, grouped, grouped_flags.get(), rank.get(), out);
+    });
+  } else if (left != 0) {
+    const std::vector<std::uint32_t> grouped =
+        list_grouped(grouped_flags.get(), vertices, faces, nullptr, chunk_starts);
+    const Topology topology = Topology::build_borrowing(mesh, {});
     counts = group_vertices(topology, mesh.positions, options.weighting, scale, rules, out, {}, false, grouped);
   }
   counts.fans += fans;
-  if (report) *report = {.applied = true, .grouped = grouped.size()};
+  if (report) *report = {.applied = true, .grouped = left, .in_face_order = left != 0 && few};
   return corner_diagnostics(counts, rules, 0, options.strict);
 }
 

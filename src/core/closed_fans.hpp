@@ -33,9 +33,10 @@
 //      oppositely, and they form one fan. That is the closed shape of one_fan_vertices.hpp;
 //      open fans (boundary vertices), bowties and non-manifold edges fail the test and are
 //      grouped. A vertex with no corners keeps a zero word and is neither.
-//   4. the failed vertices are grouped exactly as corner_normals(topology, ...) does, over
-//      corner lists of only those vertices while they are at most 1/8 of all
-//      (detail::listed_vertex_topology), else over a full Topology; nothing when there are none.
+//   4. the failed vertices are grouped exactly as corner_normals(topology, ...) does: while
+//      they are at most 1/8 of all, from one pass over the faces that evaluates each face at
+//      one of them once and lists their corners, counting-sorted into ascending corner order
+//      (closed_fans.cpp, group_listed); else over a full Topology; nothing when there are none.
 //
 // Exactness. The count involves no approximation: each neighbour's side value is computed
 // from the same bits at every corner of v (an edge vector is the rounded difference of two
@@ -65,7 +66,8 @@ namespace nk::detail {
 // What corner_normals_without_topology did, for tests.
 struct ClosedFanReport {
   bool applied = false;
-  std::size_t grouped = 0;  // vertices with corners left to the grouping
+  std::size_t grouped = 0;     // vertices with corners left to the grouping
+  bool in_face_order = false;  // they were grouped from one pass over the faces, not a Topology
 };
 
 // corner_normals(mesh, out, options) by the method above, or nullopt, having written nothing,

@@ -91,15 +91,21 @@ void count_fans(const FanScratch& s, FanCounts& counts) {
 
 }  // namespace
 
+void group_and_write(std::uint32_t v, const SharpRules& rules, FanScratch& s, FanCounts& counts,
+                     std::span<Vec3> normals) {
+  group_fans(v, rules, s, counts);
+  fan_normals(s, counts);
+  for (std::size_t i = 0; i < s.size(); ++i) normals[s.slots[i].corner] = s.sums[s.root[i]];
+}
+
 FanCounts group_vertices(const Topology& topology, std::span<const Vec3> positions, Weighting weighting, float scale,
                          const SharpRules& rules, std::span<Vec3> normals, std::span<std::uint32_t> fan_of_corner,
                          bool all, std::span<const std::uint32_t> only) {
   auto per_vertex = [&](std::uint32_t v, FanScratch& s, FanCounts& c) {
-    group_fans(v, rules, s, c);
     if (!normals.empty()) {
-      fan_normals(s, c);
-      for (std::size_t i = 0; i < s.size(); ++i) normals[s.slots[i].corner] = s.sums[s.root[i]];
+      group_and_write(v, rules, s, c, normals);
     } else {
+      group_fans(v, rules, s, c);
       count_fans(s, c);
     }
     if (!fan_of_corner.empty())

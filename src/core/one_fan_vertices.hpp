@@ -75,6 +75,12 @@ OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> po
                               Weighting weighting, const SharpRules& rules, std::span<Vec3> normals,
                               std::span<std::uint32_t> fan_of_corner);
 
+// Groups the corners of vertex v, with scratch.slots filled in ascending corner order (as
+// fan_terms.hpp's gather_slots fills them), into fans, and writes each corner's fan normal to
+// normals[corner].
+void group_and_write(std::uint32_t v, const SharpRules& rules, FanScratch& scratch, FanCounts& counts,
+                     std::span<Vec3> normals);
+
 // Groups the vertices in `only` (ascending; every vertex instead when `all`), writes their
 // corners' normals and fan ids where those spans are not empty, and returns the counts.
 FanCounts group_vertices(const Topology& topology, std::span<const Vec3> positions, Weighting weighting, float scale,

@@ -217,6 +217,87 @@ TEST(ClosedFans, ListedVertexTopologyHasTheListedVerticesLists) {
   EXPECT_EQ(some.vertex_corners().size(), corners);
 }
 
+// An nx x ny grid of quads (two triangles each) appended to m at x offset x0, its height a
+// triangle wave across x of period 2 * half cells and slope 1: 90 degrees between the faces on
+// either side of each ridge and valley line, every quad flat.
+void add_ridged_grid(Mesh& m, int nx, int ny, int half, float x0) {
+  const auto first = std::uint32_t(m.positions.size());
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      const int phase = i % (2 * half);
+      const int height = phase <= half ? phase : 2 * half - phase;
+      m.positions.push_back({x0 + float(i), float(j), float(height)});
+    }
+  const auto at = [&](int i, int j) { return first + std::uint32_t(j * (nx + 1) + i); };
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      m.indices.insert(m.indices.end(),
+                       {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+}
+
+// A disk of n triangles around a new center at height z0, its outer vertices alternately up
+// and down by `pleat`: creases at the center, which has n corners (more than the 16 of the
+// manifold fast path, so the general grouping sorts its edges).
+void add_pleated_disk(Mesh& m, std::uint32_t n, float pleat, float z0) {
+  const auto center = std::uint32_t(m.positions.size());
+  m.positions.push_back({0, 0, z0});
+  const auto first = center + 1;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const double a = 2 * std::numbers::pi * i / n;
+    m.positions.push_back({float(std::cos(a)), float(std::sin(a)), z0 + (i % 2 ? pleat : -pleat)});
+  }
+  for (std::uint32_t i = 0; i < n; ++i) m.indices.insert(m.indices.end(), {center, first + i, first + (i + 1) % n});
+}
+
+// Few vertices to group (well under 1/8) on a mesh large enough to run in parallel: they are
+// grouped from one pass over the faces (closed_fans.cpp, group_listed), not over a Topology,
+// and must give the Topology path's normals and counts, bitwise, under every weighting and on
+// one thread and on all. The mesh has ridges and valleys (two fans per vertex on them), grid
+// boundaries (open fans), a vertex of 64 corners in many fans, a zero-area face (three
+// collinear vertices, which also makes its three edges non-manifold), and the grouped
+// vertices' faces spread over many blocks before and after a sphere's.
+TEST(ClosedFans, FewGroupedVerticesAreGroupedInFaceOrder) {
+  Mesh m;
+  add_pleated_disk(m, 64, 0.05f, 3.0f);
+  const Mesh sphere = icosphere(6);  // 81,920 faces
+  const auto offset = std::uint32_t(m.positions.size());
+  m.positions.insert(m.positions.end(), sphere.positions.begin(), sphere.positions.end());
+  for (std::uint32_t i : sphere.indices) m.indices.push_back(offset + i);
+  const auto grid = std::uint32_t(m.positions.size());
+  add_ridged_grid(m, 60, 40, 5, 4.0f);
+  m.indices.insert(m.indices.end(), {grid + 1, grid + 2, grid + 3});  // collinear: zero area
+  for (const Weighting w : reference::all_weightings) {
+    std::vector<Vec3> first;
+    for (const int threads : {1, 0}) {
+      std::unique_ptr<tbb::global_control> limit;
+      if (threads > 0)
+        limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+      const std::string what = std::string(reference::weighting_label(w)) + ", " + std::to_string(threads) + " threads";
+      const detail::ClosedFanReport r = expect_agrees(m, crease(30, w), what);
+      EXPECT_TRUE(r.in_face_order) << what;
+      EXPECT_GT(r.grouped, 400u) << what;
+      EXPECT_LT(r.grouped, m.positions.size() / 8) << what;
+      std::vector<Vec3> out(m.indices.size());
+      const CornerDiagnostics d = corner_normals(m.view(), out, crease(30, w));
+      EXPECT_EQ(d.degenerate_faces, 1u) << what;
+      EXPECT_GT(d.edges.sharp, 11u * 40u) << what;
+      if (first.empty())
+        first = out;
+      else
+        EXPECT_EQ(reference::first_difference(out, first), out.size()) << what;
+    }
+  }
+}
+
+// More than 1/8 of the vertices to group: over a full Topology, with the same answer.
+TEST(ClosedFans, ManyGroupedVerticesAreGroupedOverATopology) {
+  Mesh m;
+  add_ridged_grid(m, 200, 100, 2, 0.0f);  // 40,000 faces, every other column of vertices creased
+  const detail::ClosedFanReport r = expect_agrees(m, crease(30), "dense ridges");
+  EXPECT_FALSE(r.in_face_order);
+  EXPECT_GT(r.grouped, m.positions.size() / 8);
+}
+
 // Random damage to a small sphere -- faces flipped, doubled and removed, vertices pinched
 // together (bowties, non-manifold edges, repeated corners), positions collapsed -- and the
 // method must give what grouping every vertex gives, bitwise, with the same counts.

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Set-up on Debian 12 (as root): installs the packages that are missing, fetches the demo input,
 # configures and builds normalkit in build/.  usage: scripts/setup.sh [--tests]
-#   --tests   also the test tools (GoogleTest, clang-14 + its sanitizer runtime for the fuzz targets)
+#   --tests   also the test tools (GoogleTest, clang-14 + its sanitizer runtime for the fuzz targets,
+#             clang-format-14 and clang-tidy-14 for scripts/lint.sh)
 # Environment: NK_BUILD_DIR (default build), NK_CMAKE_FLAGS (extra configure flags).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,7 +12,7 @@ packages=(cmake make g++ pkg-config libcgal-demo
           libtbb-dev libcli11-dev libfmt-dev libtinyobjloader-dev libmeshoptimizer-dev libfast-float-dev
           libtinygltf-dev)
 if [ "${1:-}" = "--tests" ]; then
-  packages+=(libgtest-dev libgmock-dev clang-14 libclang-rt-14-dev)
+  packages+=(libgtest-dev libgmock-dev clang-14 libclang-rt-14-dev clang-format-14 clang-tidy-14)
 fi
 missing=()
 for package in "${packages[@]}"; do

@@ -189,28 +189,41 @@ std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertic
     run();
   else
     tbb::task_arena(max_word_arrays).execute(run);
-  std::vector<const FanState*> arrays;
-  for (const States& states : per_thread) arrays.push_back(states.get());
+  std::vector<FanState*> arrays;
+  for (States& states : per_thread) arrays.push_back(states.get());
   // Per chunk of vertex_chunk vertices, counted at k + 1 and summed: where the chunk's grouped
   // vertices start in list_grouped's list.
   const std::size_t chunks = (vertices + vertex_chunk - 1) / vertex_chunk;
   chunk_starts.assign(chunks + 1, 0);
+  if (arrays.empty()) {  // no faces: no vertex has corners
+    std::fill(grouped, grouped + vertices, std::uint8_t(0));
+    return 0;
+  }
+  // The other threads' words are combined into the first array, and each vertex judged, in
+  // plain loops over local pointers (through the vector, every byte stored to `grouped` could
+  // alias it, and the verdict took 6.5 ms on the ridged grid).
   const std::size_t fans = tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, chunks, 1), std::size_t(0),
       [&](const auto& range, std::size_t found) {
+        FanState* const __restrict words = arrays[0];
+        std::uint8_t* const __restrict flags = grouped;
         for (std::size_t k = range.begin(); k < range.end(); ++k) {
-          std::size_t left = 0;
-          const std::size_t end = std::min(vertices, (k + 1) * vertex_chunk);
-          for (std::size_t v = k * vertex_chunk; v < end; ++v) {
-            FanState s = arrays.empty() ? 0 : arrays[0][v];
-            for (std::size_t t = 1; t < arrays.size(); ++t) s = combine(s, arrays[t][v]);
+          const std::size_t begin = k * vertex_chunk, end = std::min(vertices, begin + vertex_chunk);
+          for (std::size_t t = 1; t < arrays.size(); ++t) {
+            const FanState* const __restrict other = arrays[t];
+            for (std::size_t v = begin; v < end; ++v) words[v] = combine(words[v], other[v]);
+          }
+          std::size_t left = 0, one_fan = 0;
+          for (std::size_t v = begin; v < end; ++v) {
+            const FanState s = words[v];
             // 0: no corners (closed_fans.hpp, step 3).
-            const bool group = s != 0 && s != crossed_bit;
-            grouped[v] = std::uint8_t(group);
-            left += group;
-            found += std::size_t(s == crossed_bit);
+            const bool group = (s != 0) & (s != crossed_bit);
+            flags[v] = std::uint8_t(group);
+            left += std::size_t(group);
+            one_fan += std::size_t(s == crossed_bit);
           }
           chunk_starts[k + 1] = left;
+          found += one_fan;
         }
         return found;
       },
@@ -250,6 +263,9 @@ std::vector<std::uint32_t> list_grouped(const std::uint8_t* grouped, std::size_t
   return list;
 }
 
+// How many faces ahead group_listed asks for the positions (and output) of the faces it visits.
+constexpr std::size_t prefetch_faces = 8;
+
 // A face with a corner at a grouped vertex, evaluated once: the terms fan_terms.hpp's
 // evaluators give it (the same function, so the same bits as corner_normals(topology, ...)).
 struct GroupedFace {
@@ -258,7 +274,6 @@ struct GroupedFace {
   Vec3 direction, unit;
   float length;  // 0: zero area (then direction, unit and weights are 0)
   float weight[3];
-  std::uint32_t grouped_corners;  // bit k: corner k's vertex is grouped
 };
 
 // Step 4 for at most 1/8 of the vertices, without a Topology (closed_fans.hpp). Through a
@@ -271,21 +286,23 @@ struct GroupedFace {
 //   1. count: each face with a corner at a grouped vertex gets a bit (one per face); each
 //      block of faces counts such faces and their corners at grouped vertices (blocks whose
 //      vertex bounds hold no grouped vertex are skipped without reading them);
-//   2. fill: each marked face is evaluated once into a table in face order, and each of its
-//      corners at a grouped vertex becomes a record (the vertex's rank, table entry << 2 | k)
-//      at its block's place, so that the records are in corner order;
+//   2. fill: each marked face is evaluated once into a table in face order (its positions
+//      asked for a few faces ahead), and each of its corners at a grouped vertex becomes a
+//      record (the vertex's rank, k, table entry) at its block's place, so that the records
+//      are in corner order; its other corners get their vertex normal beside the table;
 //   3. sort: the records, counting-sorted by rank (stable: each vertex's corners stay
 //      ascending, the order the sums need);
 //   4. group: per vertex, its slots are filled from the table and grouped exactly as
 //      corner_normals(topology, ...) does it (group_and_write), each fan normal written beside
 //      the table (3 per entry);
-//   5. write: the table in face order, each grouped corner's normal into the output.
+//   5. write: the table in face order, the three normals of each face into the output (36
+//      contiguous bytes, no branch; the ungrouped corners get again what the pass gave them).
 // Every vertex's result depends only on its own corners, so 1, 2 and N threads give the same
 // bits; the counts are integer sums.
 template <typename Evaluator>
 FanCounts group_listed(const MeshView& mesh, const BlockBounds& bounds, const Evaluator& evaluate,
                        const SharpRules& rules, std::span<const std::uint32_t> grouped, const std::uint8_t* flags,
-                       const std::uint32_t* rank, std::span<Vec3> out) {
+                       const std::uint32_t* rank, const Vec3* axis, std::span<Vec3> out) {
   const std::size_t faces = mesh.face_count(), blocks = bounds.block_count();
   const std::uint32_t* const indices = mesh.indices.data();
   const LargeBuffer<std::uint64_t> marked = make_large_buffer<std::uint64_t>((faces + 63) / 64);
@@ -301,12 +318,15 @@ FanCounts group_listed(const MeshView& mesh, const BlockBounds& bounds, const Ev
     std::size_t marked_faces = 0, corners = 0;
     for (std::size_t w = begin / 64; w * 64 < end; ++w) {
       std::uint64_t bits = 0;
-      for (std::size_t f = w * 64; f < std::min(end, (w + 1) * 64); ++f) {
-        const std::uint32_t* c = indices + 3 * f;
-        const unsigned here = unsigned(flags[c[0]]) + unsigned(flags[c[1]]) + unsigned(flags[c[2]]);
-        corners += here;
-        bits |= std::uint64_t(here != 0) << (f - w * 64);
+      unsigned here_total = 0;
+      const std::uint32_t* c = indices + 3 * 64 * w;
+      const std::size_t n = std::min<std::size_t>(64, end - 64 * w);
+      for (std::size_t i = 0; i < n; ++i) {
+        const unsigned here = unsigned(flags[c[3 * i]]) + unsigned(flags[c[3 * i + 1]]) + unsigned(flags[c[3 * i + 2]]);
+        here_total += here;
+        bits |= std::uint64_t(here != 0) << i;
       }
+      corners += here_total;
       marked[w] = bits;
       marked_faces += std::size_t(std::popcount(bits));
     }
@@ -324,28 +344,43 @@ FanCounts group_listed(const MeshView& mesh, const BlockBounds& bounds, const Ev
   };
   const LargeBuffer<GroupedFace> table = make_large_buffer<GroupedFace>(std::max<std::size_t>(entries, 1));
   const LargeBuffer<Record> unsorted = make_large_buffer<Record>(std::max<std::size_t>(records, 1));
+  // Per table entry, the normals of its three corners (step 4 writes the grouped ones).
+  const LargeBuffer<Vec3> normals = make_large_buffer<Vec3>(std::max<std::size_t>(3 * entries, 1));
+  const Vec3* const positions = mesh.positions.data();
   for_each_index(blocks, faces, [&](std::size_t b) {
     std::size_t e = entry_start[b], r = record_start[b];
-    if (e == entry_start[b + 1]) return;
+    const std::size_t count = entry_start[b + 1] - e;
+    if (count == 0) return;
+    // The block's marked faces, so that each face's positions can be asked for a few faces
+    // ahead: they are where the time goes (a grouped vertex's neighbours are seldom in cache).
+    std::uint32_t marked_faces[faces_per_block];
+    std::size_t m = 0;
     const std::size_t begin = b * faces_per_block, end = std::min(faces, begin + faces_per_block);
-    for (std::size_t w = begin / 64; w * 64 < end; ++w) {
-      for (std::uint64_t bits = marked[w]; bits != 0; bits &= bits - 1, ++e) {
-        const std::size_t f = w * 64 + std::size_t(std::countr_zero(bits));
-        GroupedFace& g = table[e];
-        g.face = std::uint32_t(f);
-        g.vertex[0] = indices[3 * f], g.vertex[1] = indices[3 * f + 1], g.vertex[2] = indices[3 * f + 2];
-        if (evaluate(f, g.direction, g.length, g.weight)) {
-          g.unit = unit_direction(g.direction, g.length);
-        } else {
-          g.direction = g.unit = Vec3{}, g.length = 0;
-          g.weight[0] = g.weight[1] = g.weight[2] = 0;
-        }
-        g.grouped_corners = 0;
-        for (std::uint32_t k = 0; k < 3; ++k) {
-          if (!flags[g.vertex[k]]) continue;
-          g.grouped_corners |= 1u << k;
+    for (std::size_t w = begin / 64; w * 64 < end; ++w)
+      for (std::uint64_t bits = marked[w]; bits != 0; bits &= bits - 1)
+        marked_faces[m++] = std::uint32_t(w * 64 + std::size_t(std::countr_zero(bits)));
+    for (std::size_t i = 0; i < count; ++i, ++e) {
+      if (i + prefetch_faces < count) {
+        const std::uint32_t* ahead = indices + 3 * std::size_t(marked_faces[i + prefetch_faces]);
+        __builtin_prefetch(positions + ahead[0]), __builtin_prefetch(positions + ahead[1]);
+        __builtin_prefetch(positions + ahead[2]);
+        __builtin_prefetch(axis + ahead[0]), __builtin_prefetch(axis + ahead[1]), __builtin_prefetch(axis + ahead[2]);
+      }
+      const std::size_t f = marked_faces[i];
+      GroupedFace& g = table[e];
+      g.face = std::uint32_t(f);
+      g.vertex[0] = indices[3 * f], g.vertex[1] = indices[3 * f + 1], g.vertex[2] = indices[3 * f + 2];
+      if (evaluate(f, g.direction, g.length, g.weight)) {
+        g.unit = unit_direction(g.direction, g.length);
+      } else {
+        g.direction = g.unit = Vec3{}, g.length = 0;
+        g.weight[0] = g.weight[1] = g.weight[2] = 0;
+      }
+      for (std::uint32_t k = 0; k < 3; ++k) {
+        if (flags[g.vertex[k]])
           unsorted[r++] = {rank[g.vertex[k]], k, e};
-        }
+        else
+          normals[3 * e + k] = axis[g.vertex[k]];  // what the pass gave it: step 5 writes it again
       }
     }
   });
@@ -364,9 +399,10 @@ FanCounts group_listed(const MeshView& mesh, const BlockBounds& bounds, const Ev
   }
 
   // 4.
-  const LargeBuffer<Vec3> normals = make_large_buffer<Vec3>(std::max<std::size_t>(3 * entries, 1));
   auto run = [&](std::size_t first, std::size_t end, FanScratch& s, FanCounts counts) {
     for (std::size_t v = first; v < end; ++v) {
+      if (v + 2 < end)  // the table entries two vertices ahead
+        for (std::size_t i = list_start[v + 2]; i < list_start[v + 3]; ++i) __builtin_prefetch(&table[lists[i] >> 2]);
       const std::uint64_t* const list = lists.get() + list_start[v];
       const std::size_t n = list_start[v + 1] - list_start[v];
       s.resize(n);
@@ -401,9 +437,12 @@ FanCounts group_listed(const MeshView& mesh, const BlockBounds& bounds, const Ev
   // 5.
   for_each_index(blocks, faces, [&](std::size_t b) {
     for (std::size_t e = entry_start[b]; e < entry_start[b + 1]; ++e) {
-      const GroupedFace& g = table[e];
-      for (std::uint32_t k = 0; k < 3; ++k)
-        if (g.grouped_corners & (1u << k)) out[3 * std::size_t(g.face) + k] = normals[3 * e + k];
+      if (e + prefetch_faces < entry_start[b + 1]) {
+        Vec3* ahead = out.data() + 3 * std::size_t(table[e + prefetch_faces].face);
+        __builtin_prefetch(ahead, 1), __builtin_prefetch(ahead + 2, 1);
+      }
+      Vec3* const corner = out.data() + 3 * std::size_t(table[e].face);
+      corner[0] = normals[3 * e], corner[1] = normals[3 * e + 1], corner[2] = normals[3 * e + 2];
     }
   });
   return counts;
@@ -475,7 +514,7 @@ std::optional<CornerDiagnostics> corner_normals_without_topology(const MeshView&
     const std::vector<std::uint32_t> grouped =
         list_grouped(grouped_flags.get(), vertices, faces, rank.get(), chunk_starts);
     counts = with_evaluator(mesh, options.weighting, scale, [&](const auto& evaluate) {
-      return group_listed(mesh, bounds, evaluate, rules, grouped, grouped_flags.get(), rank.get(), out);
+      return group_listed(mesh, bounds, evaluate, rules, grouped, grouped_flags.get(), rank.get(), axis.get(), out);
     });
   } else if (left != 0) {
     const std::vector<std::uint32_t> grouped =

@@ -319,7 +319,7 @@ FanCounts group_listed(const MeshView& mesh, const BlockBounds& bounds, const Ev
     for (std::size_t w = begin / 64; w * 64 < end; ++w) {
       std::uint64_t bits = 0;
       unsigned here_total = 0;
-      const std::uint32_t* c = indices + 3 * 64 * w;
+      const std::uint32_t* c = indices + 3 * (w * 64);
       const std::size_t n = std::min<std::size_t>(64, end - 64 * w);
       for (std::size_t i = 0; i < n; ++i) {
         const unsigned here = unsigned(flags[c[3 * i]]) + unsigned(flags[c[3 * i + 1]]) + unsigned(flags[c[3 * i + 2]]);

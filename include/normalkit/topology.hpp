@@ -18,14 +18,6 @@
 namespace nk {
 
 struct CornerCache;
-class Topology;
-
-namespace detail {
-// Internal (src/core/topology.cpp): a Topology of a valid, unwelded mesh whose corner lists hold
-// only the vertices with listed[v] != 0 (the others' are empty), for the corner-normal grouping
-// of a few vertices (src/core/closed_fans.hpp). Nothing else may use it.
-Topology listed_vertex_topology(const MeshView& mesh, std::span<const std::uint8_t> listed);
-}  // namespace detail
 
 struct TopologyOptions {
   bool weld = false;  // merge vertices whose positions are identical (nk::weld_vertices, tolerance 0)
@@ -100,7 +92,6 @@ class Topology {
   using Indices = std::vector<std::uint32_t, FillLaterAllocator<std::uint32_t>>;
 
   static Topology build_from(const MeshView& mesh, const TopologyOptions& options, bool borrow);
-  friend Topology detail::listed_vertex_topology(const MeshView& mesh, std::span<const std::uint8_t> listed);
 
   std::size_t vertex_count_ = 0;
   Indices indices_;                                  // empty when borrowed

@@ -129,43 +129,6 @@ Topology Topology::build_from(const MeshView& input, const TopologyOptions& opti
   return topology;
 }
 
-namespace detail {
-
-Topology listed_vertex_topology(const MeshView& mesh, std::span<const std::uint8_t> listed) {
-  Topology topology;  // no corner cache: fan_shapes() is empty, nothing here is kept
-  topology.vertex_count_ = mesh.vertex_count();
-  topology.face_offsets_.assign(mesh.face_offsets.begin(), mesh.face_offsets.end());
-  topology.borrowed_indices_ = mesh.indices;
-  // The listed vertices' corners, chunk by chunk in corner order, then counting-sorted by
-  // vertex (stable, so each list comes out ascending, for any thread count).
-  const std::span<const std::uint32_t> indices = mesh.indices;
-  constexpr std::size_t chunk = std::size_t(1) << 16;
-  std::vector<std::vector<std::uint32_t>> found((indices.size() + chunk - 1) / chunk);
-  tbb::parallel_for(std::size_t(0), found.size(), [&](std::size_t r) {
-    const std::size_t end = std::min(indices.size(), (r + 1) * chunk);
-    for (std::size_t c = r * chunk; c < end; ++c)
-      if (listed[indices[c]]) found[r].push_back(std::uint32_t(c));
-  });
-  // Counted two places up, so that after the prefix sum offsets[v + 1] is where v's list
-  // starts, and filling advances it to where the list ends, which is offsets[v + 1] of CSR.
-  topology.corner_offsets_.assign(topology.vertex_count_ + 2, 0);
-  std::uint32_t* const offsets = topology.corner_offsets_.data();
-  std::size_t total = 0;
-  for (const auto& corners : found) {
-    for (std::uint32_t c : corners) ++offsets[indices[c] + 2];
-    total += corners.size();
-  }
-  std::partial_sum(topology.corner_offsets_.begin(), topology.corner_offsets_.end(), topology.corner_offsets_.begin());
-  topology.vertex_corners_.resize(total);
-  for (const auto& corners : found)
-    for (std::uint32_t c : corners) topology.vertex_corners_[offsets[indices[c] + 1]++] = c;
-  topology.corner_offsets_.resize(topology.vertex_count_ + 1);
-  fill_corner_faces(mesh, topology.corner_faces_);
-  return topology;
-}
-
-}  // namespace detail
-
 std::span<const std::uint8_t> Topology::fan_shapes() const {
   if (!corner_cache_) return {};  // a default-constructed (empty) Topology
   std::call_once(corner_cache_->shapes_once, [&] { corner_cache_->shapes = detail::fan_shapes(*this); });

@@ -192,31 +192,6 @@ TEST(ClosedFans, SliverFacesSendTheirVerticesToTheGrouping) {
   EXPECT_EQ(r.grouped, 5u);  // the center too
 }
 
-// The corner lists of a few vertices (what the grouping gets when few are left to it): those of
-// Topology::build for the listed vertices, empty for the others, on a mesh spanning several
-// of the parallel chunks.
-TEST(ClosedFans, ListedVertexTopologyHasTheListedVerticesLists) {
-  const Mesh m = icosphere(6);  // 245,760 corners
-  std::vector<std::uint8_t> listed(m.positions.size());
-  for (std::size_t v = 0; v < listed.size(); v += 7) listed[v] = 1;
-  listed.back() = 1;
-  const Topology full = Topology::build(m.view());
-  const Topology some = detail::listed_vertex_topology(m.view(), listed);
-  ASSERT_EQ(some.vertex_count(), full.vertex_count());
-  ASSERT_EQ(some.corner_offsets().size(), full.corner_offsets().size());
-  std::size_t corners = 0;
-  for (std::uint32_t v = 0; v < listed.size(); ++v) {
-    const std::span<const std::uint32_t> mine = some.corners_of(v), all = full.corners_of(v);
-    if (listed[v]) {
-      ASSERT_TRUE(std::equal(mine.begin(), mine.end(), all.begin(), all.end())) << "vertex " << v;
-      corners += all.size();
-    } else {
-      ASSERT_TRUE(mine.empty()) << "vertex " << v;
-    }
-  }
-  EXPECT_EQ(some.vertex_corners().size(), corners);
-}
-
 // An nx x ny grid of quads (two triangles each) appended to m at x offset x0, its height a
 // triangle wave across x of period 2 * half cells and slope 1: 90 degrees between the faces on
 // either side of each ridge and valley line, every quad flat.

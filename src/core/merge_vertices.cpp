@@ -13,7 +13,6 @@
 // A list property has a length per vertex, which no fixed row can hold: its lists are numbered
 // first (each vertex gets the lowest vertex with an equal list), and the row holds that number.
 #include <algorithm>
-#include <bit>
 #include <charconv>
 #include <cstring>
 #include <limits>
@@ -27,24 +26,18 @@
 
 #include "normalkit/error.hpp"
 #include "normalkit/split.hpp"
+#include "vertex_attributes.hpp"
 
 namespace nk {
 namespace {
 
+using detail::canonical_bits;
+using detail::gather;
+using detail::gather_property;
+using detail::mix;
+
 constexpr std::size_t window_bytes = 256;  // meshoptimizer's largest stream element
 constexpr std::size_t max_streams = 16;    // and its most streams per call
-
-std::uint32_t canonical_bits(float value) { return value == 0.0f ? 0u : std::bit_cast<std::uint32_t>(value); }
-std::uint64_t canonical_bits(double value) { return value == 0.0 ? 0u : std::bit_cast<std::uint64_t>(value); }
-
-std::uint64_t mix(std::uint64_t h) {  // splitmix64 finaliser
-  h ^= h >> 33;
-  h *= 0xff51afd7ed558ccdULL;
-  h ^= h >> 33;
-  h *= 0xc4ceb9fe1a85ec53ULL;
-  h ^= h >> 33;
-  return h;
-}
 
 void check_attributes(const Mesh& mesh) {
   validate(mesh.view());
@@ -171,30 +164,6 @@ std::size_t remap_rows(const Rows& rows, std::size_t vertex_count, std::vector<s
   }
   old_to_new.assign(remap.begin(), remap.end());
   return distinct;
-}
-
-template <typename T>
-std::vector<T> gather(const std::vector<T>& values, std::span<const std::uint32_t> new_to_old) {
-  std::vector<T> result(new_to_old.size());
-  for (std::size_t n = 0; n < new_to_old.size(); ++n) result[n] = values[new_to_old[n]];
-  return result;
-}
-
-void gather_property(Property& property, std::span<const std::uint32_t> new_to_old) {
-  if (!property.is_list) {
-    property.values = gather(property.values, new_to_old);
-    return;
-  }
-  std::vector<double> values;
-  std::vector<std::uint32_t> offsets{0};
-  offsets.reserve(new_to_old.size() + 1);
-  for (const std::uint32_t old_vertex : new_to_old) {
-    const std::uint32_t begin = property.list_offsets[old_vertex], end = property.list_offsets[old_vertex + 1];
-    values.insert(values.end(), property.values.begin() + begin, property.values.begin() + end);
-    offsets.push_back(std::uint32_t(values.size()));
-  }
-  property.values = std::move(values);
-  property.list_offsets = std::move(offsets);
 }
 
 // `l 3 4/2 5` or `p 7`: 1-based absolute vertex references (the OBJ reader resolved relative

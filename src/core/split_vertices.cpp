@@ -19,7 +19,6 @@
 #include "normalkit/split.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <limits>
 #include <string>
 
@@ -28,6 +27,7 @@
 
 #include "mesh_scan.hpp"
 #include "normalkit/error.hpp"
+#include "vertex_attributes.hpp"
 #include "vertex_order.hpp"
 
 namespace nk {
@@ -35,17 +35,10 @@ namespace {
 
 constexpr std::uint32_t none = VertexSplit::no_corner;
 
-// Bits of a float with -0.0 as +0.0: equal bits <=> same value (NaNs compare by payload).
-std::uint32_t canonical_bits(float value) { return value == 0.0f ? 0u : std::bit_cast<std::uint32_t>(value); }
-
-std::uint64_t mix(std::uint64_t h) {  // MurmurHash3 / splitmix64 finaliser
-  h ^= h >> 33;
-  h *= 0xff51afd7ed558ccdULL;
-  h ^= h >> 33;
-  h *= 0xc4ceb9fe1a85ec53ULL;
-  h ^= h >> 33;
-  return h;
-}
+using detail::canonical_bits;
+using detail::gather;
+using detail::gather_property;
+using detail::mix;
 
 // The attribute tuple of each corner, compared bit by bit.
 class CornerTuples {
@@ -189,13 +182,6 @@ void check_inputs(const MeshView& mesh, std::span<const Vec3> corner_normals, co
 
 // --- the Mesh overload: carrying every attribute to the copies ------------------------------
 
-template <typename T>
-std::vector<T> gather(const std::vector<T>& values, std::span<const std::uint32_t> new_to_old) {
-  std::vector<T> result(new_to_old.size());
-  for (std::size_t n = 0; n < new_to_old.size(); ++n) result[n] = values[new_to_old[n]];
-  return result;
-}
-
 // `caller` names the public function in messages.
 void check_vertex_attributes(const Mesh& mesh, const std::string& caller) {
   const std::size_t vertex_count = mesh.vertex_count();
@@ -211,23 +197,6 @@ void check_vertex_attributes(const Mesh& mesh, const std::string& caller) {
       throw Error(caller + ": vertex property '" + property.name + "' does not hold one value per vertex (" +
                   std::to_string(vertex_count) + " vertices)");
   }
-}
-
-void gather_property(Property& property, std::span<const std::uint32_t> new_to_old) {
-  if (!property.is_list) {
-    property.values = gather(property.values, new_to_old);
-    return;
-  }
-  std::vector<double> values;
-  std::vector<std::uint32_t> offsets{0};
-  offsets.reserve(new_to_old.size() + 1);
-  for (const std::uint32_t old_vertex : new_to_old) {
-    const std::uint32_t begin = property.list_offsets[old_vertex], end = property.list_offsets[old_vertex + 1];
-    values.insert(values.end(), property.values.begin() + begin, property.values.begin() + end);
-    offsets.push_back(std::uint32_t(values.size()));
-  }
-  property.values = std::move(values);
-  property.list_offsets = std::move(offsets);
 }
 
 // Value of a per-corner stream for each new vertex, read at its source corner.

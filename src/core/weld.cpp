@@ -30,9 +30,14 @@
 #include <string>
 
 #include "normalkit/error.hpp"
+#include "vertex_attributes.hpp"
 
 namespace nk {
 namespace {
+
+using detail::gather;
+using detail::gather_property;
+using detail::mix;
 
 constexpr std::uint32_t empty_slot = std::numeric_limits<std::uint32_t>::max();
 
@@ -85,16 +90,6 @@ Bounds bounds_of(std::span<const Vec3> positions) {
 
 // A power of two at least twice `count`, so that linear probing stays short.
 std::size_t table_size_for(std::size_t count) { return std::bit_ceil(std::max<std::size_t>(16, 2 * count)); }
-
-// Mixes 64 bits into well-spread 64 bits (the finaliser of MurmurHash3 / splitmix64).
-std::uint64_t mix(std::uint64_t h) {
-  h ^= h >> 33;
-  h *= 0xff51afd7ed558ccdULL;
-  h ^= h >> 33;
-  h *= 0xc4ceb9fe1a85ec53ULL;
-  h ^= h >> 33;
-  return h;
-}
 
 struct PositionKey {
   std::uint32_t x, y, z;
@@ -396,14 +391,6 @@ Weld weld_tolerant(std::span<const Vec3> positions, const Bounds& bounds, double
 
 // --- carrying attributes ------------------------------------------------------------------
 
-template <typename T>
-std::vector<T> gather(const std::vector<T>& values, const std::vector<std::uint32_t>& representatives) {
-  std::vector<T> result;
-  result.reserve(representatives.size());
-  for (const std::uint32_t old_vertex : representatives) result.push_back(values[old_vertex]);
-  return result;
-}
-
 void require_per_vertex(const Property& property, std::size_t vertex_count) {
   if (!property.is_list && property.values.size() != vertex_count)
     throw Error("apply_weld: vertex property '" + property.name + "' has " + std::to_string(property.values.size()) +
@@ -412,23 +399,6 @@ void require_per_vertex(const Property& property, std::size_t vertex_count) {
       (property.list_offsets.size() != vertex_count + 1 || property.list_offsets.back() != property.values.size() ||
        !std::is_sorted(property.list_offsets.begin(), property.list_offsets.end())))
     throw Error("apply_weld: vertex list property '" + property.name + "' does not hold one list per vertex");
-}
-
-void gather_property(Property& property, const std::vector<std::uint32_t>& representatives) {
-  if (!property.is_list) {
-    property.values = gather(property.values, representatives);
-    return;
-  }
-  std::vector<double> values;
-  std::vector<std::uint32_t> offsets{0};
-  offsets.reserve(representatives.size() + 1);
-  for (const std::uint32_t old_vertex : representatives) {
-    const std::uint32_t begin = property.list_offsets[old_vertex], end = property.list_offsets[old_vertex + 1];
-    values.insert(values.end(), property.values.begin() + begin, property.values.begin() + end);
-    offsets.push_back(static_cast<std::uint32_t>(values.size()));
-  }
-  property.values = std::move(values);
-  property.list_offsets = std::move(offsets);
 }
 
 }  // namespace

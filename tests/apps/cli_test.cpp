@@ -1,6 +1,4 @@
 // The normalkit CLI end to end: exit codes, messages, outputs, no partial files.
-#include <fstream>
-#include <sstream>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -17,22 +15,20 @@ namespace {
 using ::testing::HasSubstr;
 
 using nk::test::CliRun;
+using nk::test::read_text;
 using nk::test::run_cli;
 using nk::test::write_text;
 
-class Cli : public ::testing::Test {
+class Cli : public nk::test::CliFilesTest {
  protected:
-  std::filesystem::path dir = nk::test::temp_dir("cli");
-  void TearDown() override { std::filesystem::remove_all(dir); }
-  std::string path(const std::string& name) const { return (dir / name).string(); }
+  Cli() : CliFilesTest("cli") {}
 };
 
 TEST_F(Cli, NormalsOfAnIcosphereMatchTheLibraryForEveryWeighting) {
   const nk::Mesh sphere = nk::icosphere(3);
   nk::write_mesh(path("sphere.ply"), sphere);
   for (const char* weighting : {"uniform", "angle", "area", "max", "inv-edge", "inv-sqrt-edge", "area-angle"}) {
-    const CliRun run =
-        run_cli("normals " + path("sphere.ply") + " -o " + path("out.ply") + " --weighting " + weighting);
+    const CliRun run = normals("sphere.ply", "out.ply", std::string("--weighting ") + weighting);
     ASSERT_EQ(run.exit_code, 0) << run.out;
     EXPECT_THAT(run.out, HasSubstr(std::string(weighting) + "-weighted normals"));
     const nk::Mesh result = nk::read_mesh(path("out.ply"));
@@ -46,7 +42,7 @@ TEST_F(Cli, NormalsOfAnIcosphereMatchTheLibraryForEveryWeighting) {
 TEST_F(Cli, ReorderRenumbersVerticesByFirstUseAndKeepsEveryNormal) {
   const nk::Mesh shuffled = nk::shuffle_vertices(nk::icosphere(3), 11);
   nk::write_mesh(path("shuffled.ply"), shuffled);
-  const CliRun run = run_cli("normals " + path("shuffled.ply") + " -o " + path("out.ply") + " --reorder --stats");
+  const CliRun run = normals("shuffled.ply", "out.ply", "--reorder --stats");
   ASSERT_EQ(run.exit_code, 0) << run.out;
   EXPECT_THAT(run.out, HasSubstr("time reorder"));
   const nk::Mesh result = nk::read_mesh(path("out.ply"));
@@ -65,7 +61,7 @@ TEST_F(Cli, ReorderRenumbersVerticesByFirstUseAndKeepsEveryNormal) {
 TEST_F(Cli, OutputFormatFollowsTheExtension) {
   nk::write_mesh(path("sphere.off"), nk::icosphere(1));
   for (const char* extension : {".obj", ".ply", ".off"}) {
-    const CliRun run = run_cli("normals " + path("sphere.off") + " -o " + path(std::string("out") + extension));
+    const CliRun run = normals("sphere.off", std::string("out") + extension);
     ASSERT_EQ(run.exit_code, 0) << run.out;
     const nk::Mesh result = nk::read_mesh(path(std::string("out") + extension));
     EXPECT_EQ(result.vertex_count(), 42u) << extension;
@@ -77,7 +73,7 @@ TEST_F(Cli, OutputFormatFollowsTheExtension) {
 TEST_F(Cli, StatsReportCountsDiagnosticsAndPhaseTimes) {
   // one zero-area triangle and an unused vertex
   write_text(path("degenerate.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nv 5 5 5\nf 1 2 3\nf 1 2 4\n");
-  const CliRun run = run_cli("normals " + path("degenerate.obj") + " -o " + path("out.obj") + " --stats");
+  const CliRun run = normals("degenerate.obj", "out.obj", "--stats");
   ASSERT_EQ(run.exit_code, 0) << run.out;
   EXPECT_THAT(run.out, HasSubstr("vertices            5"));
   EXPECT_THAT(run.out, HasSubstr("faces               2"));
@@ -90,7 +86,7 @@ TEST_F(Cli, StatsReportCountsDiagnosticsAndPhaseTimes) {
 
 TEST_F(Cli, StrictTurnsDegenerateGeometryIntoExitCode2) {
   write_text(path("degenerate.obj"), "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
-  const CliRun run = run_cli("normals " + path("degenerate.obj") + " -o " + path("out.obj") + " --strict");
+  const CliRun run = normals("degenerate.obj", "out.obj", "--strict");
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.out, HasSubstr("strict: 1 degenerate faces"));
   EXPECT_FALSE(std::filesystem::exists(path("out.obj")));
@@ -99,19 +95,16 @@ TEST_F(Cli, StrictTurnsDegenerateGeometryIntoExitCode2) {
 TEST_F(Cli, MalformedInputExits2NamingFileAndLineAndWritesNothing) {
   write_text(path("bad.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
   write_text(path("out.obj"), "previous content");
-  const CliRun run = run_cli("normals " + path("bad.obj") + " -o " + path("out.obj"));
+  const CliRun run = normals("bad.obj", "out.obj");
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.out, HasSubstr("error: " + path("bad.obj") + ":4:"));
-  std::ifstream previous(path("out.obj"));
-  std::stringstream content;
-  content << previous.rdbuf();
-  EXPECT_EQ(content.str(), "previous content");  // untouched
+  EXPECT_EQ(read_text(path("out.obj")), "previous content");  // untouched
   for (const auto& entry : std::filesystem::directory_iterator(dir))
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
 }
 
 TEST_F(Cli, MissingInputFileExits2) {
-  const CliRun run = run_cli("normals " + path("nope.ply") + " -o " + path("out.ply"));
+  const CliRun run = normals("nope.ply", "out.ply");
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.out, HasSubstr("nope.ply: cannot open"));
 }
@@ -128,7 +121,7 @@ TEST_F(Cli, UsageErrorsExit1) {
 
 TEST_F(Cli, UnknownOutputExtensionExits2BeforeReading) {
   nk::write_mesh(path("sphere.ply"), nk::icosphere(1));
-  const CliRun run = run_cli("normals " + path("sphere.ply") + " -o " + path("out.xyz"));
+  const CliRun run = normals("sphere.ply", "out.xyz");
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.out, HasSubstr("unknown mesh format '.xyz'"));
 }
@@ -144,13 +137,9 @@ TEST_F(Cli, HelpForEverySubcommand) {
 
 TEST_F(Cli, ThreadCountDoesNotChangeTheOutputBytes) {
   nk::write_mesh(path("sphere.ply"), nk::icosphere(6));
-  ASSERT_EQ(run_cli("normals " + path("sphere.ply") + " -o " + path("one.ply") + " --threads 1").exit_code, 0);
-  ASSERT_EQ(run_cli("normals " + path("sphere.ply") + " -o " + path("two.ply") + " --threads 2").exit_code, 0);
-  std::ifstream one(path("one.ply"), std::ios::binary), two(path("two.ply"), std::ios::binary);
-  std::stringstream a, b;
-  a << one.rdbuf();
-  b << two.rdbuf();
-  EXPECT_EQ(a.str(), b.str());
+  ASSERT_EQ(normals("sphere.ply", "one.ply", "--threads 1").exit_code, 0);
+  ASSERT_EQ(normals("sphere.ply", "two.ply", "--threads 2").exit_code, 0);
+  EXPECT_EQ(read_text(path("one.ply")), read_text(path("two.ply")));
 }
 
 TEST_F(Cli, InfoReportsTopology) {
@@ -204,7 +193,7 @@ TEST_F(Cli, ObjUvSeamsAreSplitWhenWritingPerVertexFormats) {
              "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n"
              "vt 0 0\nvt 1 0\nvt 0 1\nvt 0.5 0.5\nvt 0.25 0.25\nvt 1 1\n"
              "f 1/1 2/2 3/3\nf 2/4 4/6 3/5\n");
-  const CliRun run = run_cli("normals " + path("seam.obj") + " -o " + path("seam.ply"));
+  const CliRun run = normals("seam.obj", "seam.ply");
   ASSERT_EQ(run.exit_code, 0) << run.out;
   const nk::Mesh result = nk::read_mesh(path("seam.ply"));
   ASSERT_EQ(result.vertex_count(), 6u);  // vertices 2 and 3 are each split in two

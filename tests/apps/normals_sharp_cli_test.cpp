@@ -18,23 +18,18 @@ namespace {
 using ::testing::HasSubstr;
 
 using nk::test::CliRun;
+using nk::test::cube_quads;
+using nk::test::cube_vertices;
 using nk::test::run_cli;
 using nk::test::write_text;
 
-// The unit cube, counter-clockwise seen from outside, as OBJ text: quads, or their triangles.
-const char* cube_vertices = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n";
-const char* cube_quads = "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+// The triangles of the cube quads of cli_run.hpp, as OBJ text.
 const char* cube_triangles =
     "f 1 4 3\nf 1 3 2\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
 
-class SharpCli : public ::testing::Test {
+class SharpCli : public nk::test::CliFilesTest {
  protected:
-  std::filesystem::path dir = nk::test::temp_dir("sharp-cli");
-  void TearDown() override { std::filesystem::remove_all(dir); }
-  std::string path(const std::string& name) const { return (dir / name).string(); }
-  CliRun normals(const std::string& input, const std::string& output, const std::string& flags) const {
-    return run_cli("normals " + path(input) + " -o " + path(output) + " " + flags);
-  }
+  SharpCli() : CliFilesTest("sharp-cli") {}
 };
 
 TEST_F(SharpCli, CreaseSplitsTheCubeInto24VerticesWithFaceNormals) {

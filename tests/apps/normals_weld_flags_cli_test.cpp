@@ -3,8 +3,6 @@
 // face-influence with --face-strength) with each error path, --stats' input count, and main's
 // messages for an unknown command and a bad --threads.
 #include <array>
-#include <fstream>
-#include <iterator>
 #include <string>
 
 #include <gmock/gmock.h>
@@ -17,6 +15,9 @@
 namespace {
 
 using nk::test::CliRun;
+using nk::test::cube_quads;
+using nk::test::cube_vertices;
+using nk::test::read_text;
 using nk::test::run_cli;
 using nk::test::write_text;
 using ::testing::HasSubstr;
@@ -26,8 +27,6 @@ const std::array<nk::Vec3, 8> cube_corners = {
 // Two triangles (a b c), (a c d) per side, counter-clockwise from outside.
 const std::array<std::uint32_t, 36> cube_triangles = {0, 3, 2, 0, 2, 1, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4,
                                                       1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7};
-const char* cube_vertices = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n";
-const char* cube_quads = "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
 
 // The cube as a triangle soup: 36 `v` lines, face k uses vertices 3k+1..3k+3.
 nk::Mesh soup_cube() {
@@ -48,21 +47,11 @@ std::string soup_cube_obj() {
   return text;
 }
 
-class WeldFlagsCli : public ::testing::Test {
+class WeldFlagsCli : public nk::test::CliFilesTest {
  protected:
-  std::filesystem::path dir = nk::test::temp_dir("weld-flags-cli");
-  void TearDown() override { std::filesystem::remove_all(dir); }
-  std::string path(const std::string& name) const { return (dir / name).string(); }
-  CliRun normals(const std::string& input, const std::string& output, const std::string& flags) const {
-    return run_cli("normals " + path(input) + " -o " + path(output) + " " + flags);
-  }
+  WeldFlagsCli() : CliFilesTest("weld-flags-cli") {}
   std::size_t vertices_of(const std::string& name) const { return nk::read_mesh(path(name)).vertex_count(); }
 };
-
-std::string file_text(const std::string& file) {
-  std::ifstream in(file);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 // The normal of corner c of `mesh`, per vertex or per corner.
 nk::Vec3 corner_normal(const nk::Mesh& mesh, std::size_t c) {
@@ -79,7 +68,7 @@ TEST_F(WeldFlagsCli, WeldMergesAnObjSoupCubeTo8VerticesSmoothAnd24WithCreases) {
   EXPECT_THAT(smooth.out, HasSubstr("merged vertices     28\n"));
   EXPECT_EQ(vertices_of("smooth.obj"), 8u);
   // Soup vertex 4 is the cube's corner 0 again (new vertex 1), soup vertex 36 its corner 7 (8).
-  EXPECT_THAT(file_text(path("smooth.obj")), HasSubstr("\nl 1 8\n"));
+  EXPECT_THAT(read_text(path("smooth.obj")), HasSubstr("\nl 1 8\n"));
 
   const CliRun sharp = normals("soup.obj", "sharp.obj", "--weld --crease 30 --stats");
   ASSERT_EQ(sharp.exit_code, 0) << sharp.out;
@@ -97,7 +86,7 @@ TEST_F(WeldFlagsCli, WeldMergesAnObjSoupCubeTo8VerticesSmoothAnd24WithCreases) {
     EXPECT_EQ(out.positions[out.indices[c]], soup.positions[c]) << c;
     EXPECT_EQ(corner_normal(out, c), side_normal[c / 6]) << c;
   }
-  EXPECT_THAT(file_text(path("sharp.obj")), HasSubstr("\nl 1 24\n"));
+  EXPECT_THAT(read_text(path("sharp.obj")), HasSubstr("\nl 1 24\n"));
 
   // Without --weld nothing is merged: every soup triangle is its own piece.
   const CliRun unwelded = normals("soup.obj", "unwelded.obj", "--crease 30");
@@ -120,7 +109,7 @@ TEST_F(WeldFlagsCli, SplitMovesObjLinesToTheFirstCopyOfTheirVertices) {
   write_text(path("cube.obj"), std::string(cube_vertices) + cube_quads + "l 7 8\n");
   ASSERT_EQ(normals("cube.obj", "out.obj", "--crease 30").exit_code, 0);
   // Each corner has three copies: vertex 6 (0-based) becomes 18..20, vertex 7 21..23.
-  EXPECT_THAT(file_text(path("out.obj")), HasSubstr("\nl 19 22\n"));
+  EXPECT_THAT(read_text(path("out.obj")), HasSubstr("\nl 19 22\n"));
 }
 
 TEST_F(WeldFlagsCli, FlatFacesSplitOnlyTheirCorners) {

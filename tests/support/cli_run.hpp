@@ -7,7 +7,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
+
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
 
 namespace nk::test {
 
@@ -30,6 +35,28 @@ inline CliRun run_cli(const std::string& arguments) {
   return run;
 }
 
+// The unit cube, counter-clockwise seen from outside, as OBJ text: its vertices, its quads.
+inline constexpr const char* cube_vertices = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n";
+inline constexpr const char* cube_quads = "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+
 inline void write_text(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
+
+inline std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// A CLI test with a temporary folder of its own (temp_dir(name), removed after each test), and
+// `normalkit normals` run on files in it.
+class CliFilesTest : public ::testing::Test {
+ protected:
+  explicit CliFilesTest(const std::string& name) : dir(temp_dir(name)) {}
+  void TearDown() override { std::filesystem::remove_all(dir); }
+  std::string path(const std::string& name) const { return (dir / name).string(); }
+  CliRun normals(const std::string& input, const std::string& output, const std::string& flags = "") const {
+    return run_cli("normals " + path(input) + " -o " + path(output) + " " + flags);
+  }
+  std::filesystem::path dir;
+};
 
 }  // namespace nk::test

@@ -27,6 +27,9 @@
 //                           face, but each vertex sums its faces in strip order, not face order
 //   scatter/cross/strips-optimised  the same after meshopt_optimizeVertexCacheStrip and a
 //                           first-use renumbering of the vertices (about one index per triangle)
+//   gather/face-vectors     no scatter: the area terms written once per face, then each vertex
+//                           sums its faces' terms over a Topology's vertex -> corner lists (face
+//                           order, so the same bits); the time excludes Topology::build
 //   scatter/cross/twice     two threads at once, each the whole scatter/cross into sums of its
 //                           own, reading the same faces at the same time (offset:0) or the
 //                           second starting half a mesh later (offset:1): how much running both
@@ -49,6 +52,7 @@
 
 #include "normalkit/generate.hpp"
 #include "normalkit/normals.hpp"
+#include "normalkit/topology.hpp"
 
 namespace {
 
@@ -277,6 +281,38 @@ void scatter_cross_twice(benchmark::State& state) {
   set_rate(state);
 }
 
+// The area terms computed once per face into a buffer, then gathered per vertex over a
+// Topology's vertex -> corner lists (ascending, i.e. face order): no read-modify-write at all.
+void gather_face_vectors(benchmark::State& state) {
+  const nk::Mesh& mesh = sphere();
+  static const nk::Topology topology = nk::Topology::build(mesh.view());
+  std::vector<nk::Vec3> terms(mesh.face_count() + 1);
+  std::vector<nk::Vec3> sums(mesh.vertex_count());
+  const std::uint32_t* offsets = topology.corner_offsets().data();
+  const std::uint32_t* corners = topology.vertex_corners().data();
+  for (auto _ : state) {
+    const nk::Vec3* p = mesh.positions.data();
+    for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+      const std::uint32_t* v = mesh.indices.data() + 3 * f;
+      const nk::Vec3 a = p[v[0]], b = p[v[1]], c = p[v[2]];
+      const float e1x = b.x - a.x, e1y = b.y - a.y, e1z = b.z - a.z;
+      const float e2x = c.x - a.x, e2y = c.y - a.y, e2z = c.z - a.z;
+      terms[f].x = e1y * e2z - e1z * e2y, terms[f].y = e1z * e2x - e1x * e2z, terms[f].z = e1x * e2y - e1y * e2x;
+    }
+    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+      float x = 0, y = 0, z = 0;
+      for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) {
+        const nk::Vec3& t = terms[corners[k] / 3];
+        x += t.x, y += t.y, z += t.z;
+      }
+      sums[v] = {x, y, z};
+    }
+    benchmark::DoNotOptimize(sums.data());
+    benchmark::ClobberMemory();
+  }
+  set_rate(state);
+}
+
 void streaming_copy(benchmark::State& state) {
   const nk::Mesh& mesh = sphere();
   // Indices and positions read once, normals written once.
@@ -326,6 +362,7 @@ BENCHMARK(scatter_cross_twice)
     ->Arg(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+BENCHMARK(gather_face_vectors)->Name("gather/face-vectors")->Unit(benchmark::kMillisecond);
 BENCHMARK(streaming_copy)->Name("streaming/copy")->Unit(benchmark::kMillisecond);
 BENCHMARK(normalkit_area)->Name("normalkit/area")->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -1,28 +1,19 @@
 // Vertex normals over a Topology: the per-frame path (docs/normals.md, Topology reuse).
 //
-// The cancellation test of docs/normals.md compares each vertex's |sum of terms| with the sum of
-// the terms' lengths, which the from-scratch path adds up per vertex: a fourth
-// read-modify-write per corner, and 4 bytes of fresh scratch per vertex on every call. A
-// Topology knows how many terms each vertex has (its corner count k), so here the scatter keeps
-// only the largest term length L of the mesh. The k lengths are each at most L, and their float
-// sum is below 2 k L for k <= 2^20 (recursive summation of k nonnegative terms rounds up by at
-// most (1 + 2^-24)^k); so a vertex with |sum| > 2 * 1e-4 * k * L cannot be cancelled, and gets
-// sum / |sum| as it would from scratch (a vertex without corners keeps its zero sum: isolated).
-// Only the others -- isolated and cancelled vertices, and those whose terms are about 5000
-// times shorter than the mesh's longest -- add up their term lengths exactly, over their
-// corners in the Topology's lists (ascending corner order, the order the scatter adds them)
-// with the scatter's own term function, and take the from-scratch decision. Same terms, same
-// order, same decision: the result is bitwise that of nk::vertex_normals. When more than a quarter of the vertices stay
-// undecided (a mesh of degenerate faces, or term lengths spread over four orders of magnitude), the sums are redone
-// with their magnitudes instead, which costs less than that many exact sums.
+// The cancellation test is decided by the bound of bounded_sums.hpp: the scatter keeps only the
+// largest term length L, and each vertex's term count k is at most its corner count, which the
+// Topology holds. The vertices the bound leaves undecided add up their term lengths exactly, over
+// their corners in the Topology's lists (ascending corner order, the order the scatter adds them)
+// with the scatter's own term function, and take the from-scratch decision: the result is
+// bitwise that of nk::vertex_normals. When more than a quarter of the vertices stay undecided
+// (term lengths spread over four orders of magnitude) the sums are redone with their lengths.
 #include <string>
 #include <vector>
 
 #include <tbb/blocked_range.h>
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
 
+#include "bounded_sums.hpp"
 #include "corner_terms.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/huge_pages.hpp"
@@ -31,13 +22,6 @@
 
 namespace nk::detail {
 namespace {
-
-// Corner counts for which k lengths of at most L are sure to sum to less than 2 k L in float.
-constexpr std::uint32_t max_bounded_corners = std::uint32_t(1) << 20;
-// A vertex is decided without its exact length sum when |sum| > bound_factor * k * L.
-constexpr float bound_factor = 2 * cancellation_threshold;
-// More undecided vertices than one in undecided_share: redo the sums with magnitudes.
-constexpr std::size_t undecided_share = 4;
 
 // The sum of the lengths of v's terms, as the scatter sums them (vertex_normals.cpp): over v's
 // corners in ascending order, each face's terms from face_terms (corner_terms.hpp).
@@ -59,7 +43,7 @@ float exact_magnitude(const Topology& topology, const MeshView& mesh, Weighting 
 }
 
 // Normalises sums (numbered as `summed`, whose vertex n has offsets[n + 1] - offsets[n] corners;
-// vertex_of(n) is its Topology vertex) with the bound of the top of this file, and the
+// vertex_of(n) is its Topology vertex) with the bound of bounded_sums.hpp, and the
 // undecided vertices with their exact length sums, as finish_vertex_normals would. Returns
 // false, with sums unusable, when too many are undecided.
 template <typename VertexOf>
@@ -68,72 +52,19 @@ bool finish_with_bound(const Topology& topology, const MeshView& mesh, const Mes
                        float largest, std::span<Vec3> sums, Diagnostics& diagnostics, BoundReport& report) {
   const std::size_t count = sums.size();
   const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(count);
-  struct Counts {
-    std::size_t unused = 0, undecided = 0;
-  };
-  // Branch-free on plain floats, like finish_vertex_normals, so that the loop vectorises; an
-  // undecided sum is multiplied by 1, i.e. kept for the exact pass.
-  const Counts first = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, count, 1 << 14), Counts{},
-      [&](const tbb::blocked_range<std::size_t>& range, Counts c) {
-        float* __restrict sum = &sums[0].x;
-        std::uint8_t* __restrict open = undecided.get();
-        const std::uint32_t* __restrict corner_offsets = offsets;
-        const float limit = bound_factor * largest;
-        const std::size_t end = range.end();  // the byte stores below could alias range
-        std::uint32_t unused = 0, undecided_here = 0;
-        for (std::size_t n = range.begin(); n < end; ++n) {
-          const std::uint32_t corners = corner_offsets[n + 1] - corner_offsets[n];
-          const float x = sum[3 * n], y = sum[3 * n + 1], z = sum[3 * n + 2];
-          const float sum_length = std::sqrt(x * x + y * y + z * z);
-          const bool none = corners == 0;  // no term: the sum stayed zero, so does the normal
-          const bool decided = (corners <= max_bounded_corners) & (sum_length > limit * float(corners));
-          const float kept = none ? 0.0f : 1.0f;
-          const float factor = decided ? 1.0f / sum_length : kept;
-          sum[3 * n] = x * factor;
-          sum[3 * n + 1] = y * factor;
-          sum[3 * n + 2] = z * factor;
-          open[n] = !decided & !none;
-          unused += none;
-          undecided_here += !decided & !none;
-        }
-        c.unused += unused, c.undecided += undecided_here;
-        return c;
-      },
-      [](Counts a, const Counts& b) {
-        return Counts{a.unused + b.unused, a.undecided + b.undecided};
-      });
+  const BoundCounts first = normalise_by_bound<TermCounts::offsets>(sums, largest, offsets, undecided.get());
   report.undecided = first.undecided;
   if (first.undecided > count / undecided_share) return false;
-  diagnostics.isolated_vertices = first.unused;
+  diagnostics.isolated_vertices = first.empty;
   diagnostics.cancelled_vertices = 0;
   if (first.undecided == 0) return true;
 
-  std::vector<std::uint8_t> cancelled(count, 0);
-  struct Exact {
-    std::size_t isolated = 0, cancelled = 0;
-    std::vector<float> weights;
-  };
-  tbb::enumerable_thread_specific<Exact> exact;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
-    Exact& e = exact.local();
-    for (std::size_t n = r.begin(); n < r.end(); ++n) {
-      if (!undecided[n]) continue;
-      const float total = exact_magnitude(topology, mesh, weighting, scale, std::uint32_t(vertex_of(n)), e.weights);
-      // finish_vertex_normals' decision.
-      const Vec3 sum = sums[n];
-      const SumDecision d = decide_sum(std::sqrt(sum.x * sum.x + sum.y * sum.y + sum.z * sum.z), total);
-      sums[n] = sum * d.factor;
-      e.isolated += d.isolated;
-      e.cancelled += d.cancelled;
-      cancelled[n] = d.cancelled != 0;
-    }
-  });
-  for (const Exact& e : exact) {
-    diagnostics.isolated_vertices += e.isolated;
-    diagnostics.cancelled_vertices += e.cancelled;
-  }
-  if (diagnostics.cancelled_vertices != 0) fall_back_to_largest_face(summed, weighting, scale, sums, cancelled);
+  decide_undecided(
+      summed, weighting, scale, sums, undecided.get(),
+      [&](std::size_t n, std::vector<float>& weights) {
+        return exact_magnitude(topology, mesh, weighting, scale, std::uint32_t(vertex_of(n)), weights);
+      },
+      diagnostics);
   return true;
 }
 
@@ -150,7 +81,7 @@ Diagnostics bounded_normals(const Topology& topology, const MeshView& mesh, cons
                         diagnostics, report))
     return diagnostics;
   report.redone = true;
-  return normals_in_given_order(summed, bounds, weighting, scale, out);
+  return normals_with_lengths(summed, bounds, weighting, scale, out);
 }
 
 }  // namespace

@@ -6,7 +6,9 @@
 // so 1, 2 and N threads give bitwise-identical results, with no atomics and no per-thread
 // copies of the output. A face whose corners fall in two ranges is evaluated by both tasks.
 // Triangle terms are evaluated 64 faces at a time in SIMD (triangle_batch.hpp) for the
-// weightings where that pays, one face at a time for Area and Uniform.
+// weightings where that pays, one face at a time for Area and Uniform. Area weighting counts
+// each vertex's terms instead of summing their lengths for the cancellation test
+// (bounded_sums.hpp, normals_with_counts below).
 #include <cmath>
 #include <mutex>
 #include <string>
@@ -15,6 +17,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include "bounded_sums.hpp"
 #include "corner_terms.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/huge_pages.hpp"
@@ -27,32 +30,38 @@
 namespace nk::detail {
 namespace {
 
-// Where the terms of the corners go: their sum per vertex, and either the sum of their lengths
-// per vertex (`magnitudes`) or, when that is null, only the largest length of any of them
-// (`largest`: the bound of the Topology path's cancellation test, topology_vertex_normals.cpp).
+// What the scatter keeps beside each vertex's sum, for the cancellation test (docs/normals.md):
+// the sum of its terms' lengths (`lengths`), or only the largest length of any term (the bound
+// of bounded_sums.hpp), with the number of terms per vertex (`counts`) when the caller does not
+// know them already as a Topology does.
+enum class Tally { lengths, largest, counts };
+
 struct SumTarget {
   Vec3* sums;
-  float* magnitudes;
-  float largest = 0;
+  float* magnitudes;      // Tally::lengths
+  std::uint32_t* counts;  // Tally::counts
+  float largest = 0;      // Tally::largest and Tally::counts
 
-  template <bool Magnitudes>
+  template <Tally T>
   void add(std::uint32_t v, const Vec3& direction, float direction_length, float weight) {
     sums[v] += direction * weight;
     const float magnitude = direction_length * weight;
-    if constexpr (Magnitudes)
+    if constexpr (T == Tally::lengths) {
       magnitudes[v] += magnitude;
-    else
+    } else {
       largest = std::max(largest, magnitude);
+      if constexpr (T == Tally::counts) ++counts[v];
+    }
   }
 };
 
 // Adds one triangle's terms to the corners in [first, end) (all of them when `all`).
-template <bool Magnitudes>
+template <Tally T>
 inline void add_triangle(const std::uint32_t* v, const Vec3& direction, float direction_length, const float* weight,
                          bool all, std::uint32_t first, std::uint32_t end, SumTarget& target) {
   for (int k = 0; k < 3; ++k) {
     if (!all && !(v[k] >= first && v[k] < end)) continue;
-    target.add<Magnitudes>(v[k], direction, direction_length, weight[k]);
+    target.add<T>(v[k], direction, direction_length, weight[k]);
   }
 }
 
@@ -92,14 +101,15 @@ inline void for_touching_faces(const std::uint32_t* indices, std::size_t face_be
 }
 
 // Faces [face_begin, face_end) of one block, one face at a time (Area, Uniform).
-template <Weighting W, bool Magnitudes>
+template <Weighting W, Tally T>
 void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices, std::size_t face_begin,
                              std::size_t face_end, bool inside, float scale, std::uint32_t first, std::uint32_t end,
                              SumTarget& shared_target, std::size_t& degenerate) {
   SumTarget target = shared_target;  // a local copy stays in registers: stores to sums cannot alias it
-  if constexpr (W == Weighting::Area && !Magnitudes) {
-    // Area terms are the face vectors N themselves, and only the largest |N| is wanted: keep the
-    // largest |N|^2 and take one square root at the end (sqrt is monotonic and correctly
+  if constexpr (W == Weighting::Area && T != Tally::lengths) {
+    // Area terms are the face vectors N themselves, and of their lengths only the largest is
+    // wanted (with the term counts, from scratch): keep the largest |N|^2 and take one square
+    // root at the end (sqrt is monotonic and correctly
     // rounded, so that is the same float) instead of one per face: 10% of the Topology path's
     // time on one thread (measured on the 5.2 M sphere, docs/benchmarks.md).
     float largest_squared = target.largest * target.largest;
@@ -112,8 +122,11 @@ void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices
         return;
       }
       largest_squared = std::max(largest_squared, squared);
-      for (int k = 0; k < 3; ++k)
-        if (inside || (v[k] >= first && v[k] < end)) target.sums[v[k]] += normal;
+      for (int k = 0; k < 3; ++k) {
+        if (!inside && !(v[k] >= first && v[k] < end)) continue;
+        target.sums[v[k]] += normal;
+        if constexpr (T == Tally::counts) ++target.counts[v[k]];
+      }
     });
     shared_target.largest = std::max(shared_target.largest, std::sqrt(largest_squared));
     return;
@@ -124,13 +137,13 @@ void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices
       if (v[0] >= first && v[0] < end) ++degenerate;  // counted once, by the owner of corner 0
       return;
     }
-    add_triangle<Magnitudes>(v, terms.direction, terms.direction_length, terms.weight, inside, first, end, target);
+    add_triangle<T>(v, terms.direction, terms.direction_length, terms.weight, inside, first, end, target);
   });
   shared_target.largest = target.largest;
 }
 
 // The same through TriangleBatch, 64 faces at a time (every other weighting).
-template <Weighting W, bool Magnitudes>
+template <Weighting W, Tally T>
 void accumulate_block_batched(const Vec3* positions, const std::uint32_t* indices, std::size_t face_begin,
                               std::size_t face_end, bool inside, float scale, std::uint32_t first, std::uint32_t end,
                               SumTarget& shared_target, std::size_t& degenerate) {
@@ -149,13 +162,13 @@ void accumulate_block_batched(const Vec3* positions, const std::uint32_t* indice
         continue;
       }
       const float weight[3] = {batch.w0[i], batch.w1[i], batch.w2[i]};
-      add_triangle<Magnitudes>(v, batch.direction(i), batch.length[i], weight, inside, first, end, target);
+      add_triangle<T>(v, batch.direction(i), batch.length[i], weight, inside, first, end, target);
     }
   }
   shared_target.largest = target.largest;
 }
 
-template <Weighting W, bool Magnitudes>
+template <Weighting W, Tally T>
 void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float scale, SumTarget& target,
                           std::uint32_t first, std::uint32_t end, std::size_t& degenerate) {
   const std::size_t faces = mesh.face_count();
@@ -165,11 +178,11 @@ void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float
     const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
     const bool inside = owns_all || (bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
     if constexpr (batch_pays<W>) {
-      accumulate_block_batched<W, Magnitudes>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside,
-                                              scale, first, end, target, degenerate);
+      accumulate_block_batched<W, T>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale,
+                                     first, end, target, degenerate);
     } else {
-      accumulate_block_scalar<W, Magnitudes>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside,
-                                             scale, first, end, target, degenerate);
+      accumulate_block_scalar<W, T>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale,
+                                    first, end, target, degenerate);
     }
   }
 }
@@ -198,9 +211,11 @@ void accumulate_polygons(const MeshView& mesh, const BlockBounds& bounds, Weight
       for (std::size_t k = 0; k < size; ++k) {
         if (!(corner[k] >= first && corner[k] < end)) continue;
         if (target.magnitudes)
-          target.add<true>(corner[k], direction, direction_length, weights[k]);
+          target.add<Tally::lengths>(corner[k], direction, direction_length, weights[k]);
+        else if (target.counts)
+          target.add<Tally::counts>(corner[k], direction, direction_length, weights[k]);
         else
-          target.add<false>(corner[k], direction, direction_length, weights[k]);
+          target.add<Tally::largest>(corner[k], direction, direction_length, weights[k]);
       }
     }
   }
@@ -209,23 +224,32 @@ void accumulate_polygons(const MeshView& mesh, const BlockBounds& bounds, Weight
 }  // namespace
 
 SumResult accumulate_vertex_sums(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                 std::span<Vec3> sums, std::span<float> magnitudes) {
+                                 std::span<Vec3> sums, std::span<float> magnitudes, std::span<std::uint32_t> counts) {
   SumResult result;
   std::mutex mutex;
-  const bool with_magnitudes = !magnitudes.empty();
+  const Tally tally = !magnitudes.empty() ? Tally::lengths : !counts.empty() ? Tally::counts : Tally::largest;
   for_vertex_ranges(mesh.vertex_count(), mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
     // Each task clears its own range: in parallel, and the first touch of fresh pages happens
     // on the thread that then uses them.
     std::fill(sums.begin() + first, sums.begin() + end, Vec3{});
-    if (with_magnitudes) std::fill(magnitudes.begin() + first, magnitudes.begin() + end, 0.0f);
-    SumTarget target{sums.data(), with_magnitudes ? magnitudes.data() : nullptr};
+    if (tally == Tally::lengths) std::fill(magnitudes.begin() + first, magnitudes.begin() + end, 0.0f);
+    if (tally == Tally::counts) std::fill(counts.begin() + first, counts.begin() + end, 0u);
+    SumTarget target{sums.data(), tally == Tally::lengths ? magnitudes.data() : nullptr,
+                     tally == Tally::counts ? counts.data() : nullptr};
     std::size_t degenerate = 0;
     if (mesh.triangles_only()) {
       dispatch(weighting, [&]<Weighting W>() {
-        if (with_magnitudes)
-          accumulate_triangles<W, true>(mesh, bounds, scale, target, first, end, degenerate);
-        else
-          accumulate_triangles<W, false>(mesh, bounds, scale, target, first, end, degenerate);
+        switch (tally) {
+          case Tally::lengths:
+            accumulate_triangles<W, Tally::lengths>(mesh, bounds, scale, target, first, end, degenerate);
+            break;
+          case Tally::largest:
+            accumulate_triangles<W, Tally::largest>(mesh, bounds, scale, target, first, end, degenerate);
+            break;
+          case Tally::counts:
+            accumulate_triangles<W, Tally::counts>(mesh, bounds, scale, target, first, end, degenerate);
+            break;
+        }
       });
     } else {
       accumulate_polygons(mesh, bounds, weighting, scale, target, first, end, degenerate);
@@ -308,8 +332,8 @@ void enforce_strict(const NormalOptions& options, const Diagnostics& d) {
               " vertices whose normal sum cancels");
 }
 
-Diagnostics normals_in_given_order(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                   std::span<Vec3> out) {
+Diagnostics normals_with_lengths(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                 std::span<Vec3> out) {
   Diagnostics diagnostics;
   // Not initialised: accumulate_vertex_sums clears it in parallel.
   const LargeBuffer<float> magnitudes = make_large_buffer<float>(out.size());
@@ -318,6 +342,78 @@ Diagnostics normals_in_given_order(const MeshView& mesh, const BlockBounds& boun
       accumulate_vertex_sums(mesh, bounds, weighting, scale, out, magnitude_span).degenerate_faces;
   finish_vertex_normals(mesh, weighting, scale, out, magnitude_span, diagnostics);
   return diagnostics;
+}
+
+namespace {
+
+// magnitudes[v] = the sum of v's term lengths, for each v flagged in `wanted`, as the scatter
+// with lengths adds them (same term function, ascending face order); other entries untouched.
+void exact_lengths(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                   const std::uint8_t* wanted, float* magnitudes) {
+  const std::size_t faces = mesh.face_count();
+  for_vertex_ranges(mesh.vertex_count(), faces, bounds, [&](std::uint32_t first, std::uint32_t end) {
+    for (std::uint32_t v = first; v < end; ++v)
+      if (wanted[v]) magnitudes[v] = 0;
+    std::vector<float> weights;
+    for (std::size_t b = 0; b < bounds.block_count(); ++b) {
+      if (!block_touches(bounds, b, first, end)) continue;
+      const std::size_t face_end = std::min(faces, (b + 1) * faces_per_block);
+      for (std::size_t f = b * faces_per_block; f < face_end; ++f) {
+        const std::size_t begin = mesh.face_begin(f), size = mesh.face_size(f);
+        const std::uint32_t* corner = mesh.indices.data() + begin;
+        auto mine = [&](std::size_t k) { return corner[k] >= first && corner[k] < end && wanted[corner[k]]; };
+        bool any = false;
+        for (std::size_t k = 0; k < size; ++k) any |= mine(k);
+        if (!any) continue;
+        auto position = [&](std::size_t k) { return mesh.positions[corner[k]]; };
+        weights.resize(size);
+        Vec3 direction;
+        float direction_length = 0;
+        if (!face_terms(weighting, size, position, scale, direction, direction_length, weights.data())) continue;
+        for (std::size_t k = 0; k < size; ++k)
+          if (mine(k)) magnitudes[corner[k]] += direction_length * weights[k];
+      }
+    }
+  });
+}
+
+}  // namespace
+
+// From scratch, the sum of term lengths per vertex costs a fourth read-modify-write per corner
+// and, for area weighting, a square root per face: measured on the 5.2 M sphere, one thread,
+// 26.9 ms for the area scatter with lengths against 19.8 without (docs/benchmarks.md). Counting
+// the terms instead lets the bound of bounded_sums.hpp decide almost every vertex.
+Diagnostics normals_with_counts(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                std::span<Vec3> out, BoundReport* report) {
+  const std::size_t vertices = out.size();
+  Diagnostics diagnostics;
+  LargeBuffer<std::uint32_t> counts = make_large_buffer<std::uint32_t>(vertices);
+  const SumResult sums = accumulate_vertex_sums(mesh, bounds, weighting, scale, out, {}, {counts.get(), vertices});
+  diagnostics.degenerate_faces = sums.degenerate_faces;
+  const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(vertices);
+  const BoundCounts bound =
+      normalise_by_bound<TermCounts::counts>(out, sums.largest_term, counts.get(), undecided.get());
+  counts.reset();
+  if (report) report->undecided = bound.undecided;
+  if (bound.undecided > vertices / undecided_share) {
+    if (report) report->redone = true;
+    return normals_with_lengths(mesh, bounds, weighting, scale, out);
+  }
+  diagnostics.isolated_vertices = bound.empty;  // no term: their sums stayed zero
+  if (bound.undecided == 0) return diagnostics;
+  const LargeBuffer<float> magnitudes = make_large_buffer<float>(vertices);
+  exact_lengths(mesh, bounds, weighting, scale, undecided.get(), magnitudes.get());
+  const float* totals = magnitudes.get();
+  decide_undecided(
+      mesh, weighting, scale, out, undecided.get(), [totals](std::size_t n, std::vector<float>&) { return totals[n]; },
+      diagnostics);
+  return diagnostics;
+}
+
+Diagnostics normals_in_given_order(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                   std::span<Vec3> out) {
+  if (weighting == Weighting::Area) return normals_with_counts(mesh, bounds, weighting, scale, out);
+  return normals_with_lengths(mesh, bounds, weighting, scale, out);
 }
 
 Diagnostics normals_on_renumbered_copy(const MeshView& mesh, std::span<const std::uint32_t> new_to_old,

@@ -17,9 +17,11 @@ struct SumResult {
 
 // sums[v] = sum of the terms of v's corners, and, when `magnitudes` is not empty,
 // magnitudes[v] = sum of their lengths, each in ascending face order (so the result does not
-// depend on the thread count). Without magnitudes only their largest is kept. `mesh` is valid.
+// depend on the thread count). Without magnitudes only their largest is kept, and, when `counts`
+// is not empty, counts[v] = how many terms v has (corners of non-degenerate faces). `mesh` is valid.
 SumResult accumulate_vertex_sums(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                 std::span<Vec3> sums, std::span<float> magnitudes);
+                                 std::span<Vec3> sums, std::span<float> magnitudes,
+                                 std::span<std::uint32_t> counts = {});
 
 // Normalises sums in place into unit normals, applying the isolated and cancelled fallbacks,
 // and fills the counts of `diagnostics`.
@@ -30,10 +32,6 @@ void finish_vertex_normals(const MeshView& mesh, Weighting weighting, float scal
 // ties), for every v with cancelled[v]: the fallback of a cancelling sum. A sequential pass.
 void fall_back_to_largest_face(const MeshView& mesh, Weighting weighting, float scale, std::span<Vec3> out,
                                const std::vector<std::uint8_t>& cancelled);
-
-// Vertex normals of a valid mesh in its own vertex order: the sums with magnitudes, finished.
-Diagnostics normals_in_given_order(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                   std::span<Vec3> out);
 
 // Vertex normals computed by `compute` on a copy renumbered into `new_to_old` order
 // (vertex_order.hpp), whose indices are `indices` with block bounds `bounds`: positions gathered
@@ -47,12 +45,26 @@ Diagnostics normals_on_renumbered_copy(const MeshView& mesh, std::span<const std
 // Throws nk::Error listing the counts when options.strict and anything was degenerate.
 void enforce_strict(const NormalOptions& options, const Diagnostics& diagnostics);
 
-// How the Topology path's cancellation test went (topology_vertex_normals.cpp), for tests:
+// How a cancellation test by the bound went (bounded_sums.hpp), for tests:
 // vertices the bound left undecided, and whether there were so many that the sums were redone.
 struct BoundReport {
   std::size_t undecided = 0;
   bool redone = false;
 };
+
+// Vertex normals of a valid mesh in its own vertex order: the sums with their lengths, finished.
+Diagnostics normals_with_lengths(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                 std::span<Vec3> out);
+
+// The same through term counts and the bound of bounded_sums.hpp (the undecided vertices' length
+// sums computed exactly, or everything redone by normals_with_lengths when they are too many):
+// bitwise the same result, and what vertex_normals uses for area weighting.
+Diagnostics normals_with_counts(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                std::span<Vec3> out, BoundReport* report = nullptr);
+
+// normals_with_counts for area weighting, normals_with_lengths for the others (docs/benchmarks.md).
+Diagnostics normals_in_given_order(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                   std::span<Vec3> out);
 
 // vertex_normals over a Topology, for callers that have checked the positions (size, finite)
 // and hold their scale: no second pass over them, and options.strict is the caller's to apply.

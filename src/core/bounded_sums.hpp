@@ -10,8 +10,8 @@
 // leaves undecided -- cancelled ones, and those whose terms are about 5000 times shorter than
 // the mesh's longest -- take the exact decision from their exact length sums, which the callers
 // compute as the scatter would (same term function, same face order), so the result is bitwise
-// the same. Vertex normals from scratch (area weighting, vertex_normals.cpp) count k in the
-// scatter; a Topology knows it (topology_vertex_normals.cpp).
+// the same. Vertex normals from scratch (vertex_normals.cpp) count k in the scatter; a Topology
+// knows it (topology_vertex_normals.cpp).
 #pragma once
 
 #include <cmath>

@@ -6,9 +6,9 @@
 // so 1, 2 and N threads give bitwise-identical results, with no atomics and no per-thread
 // copies of the output. A face whose corners fall in two ranges is evaluated by both tasks.
 // Triangle terms are evaluated 64 faces at a time in SIMD (triangle_batch.hpp) for the
-// weightings where that pays, one face at a time for Area and Uniform. Area weighting counts
-// each vertex's terms instead of summing their lengths for the cancellation test
-// (bounded_sums.hpp, normals_with_counts below).
+// weightings where that pays, one face at a time for Area and Uniform. For the cancellation
+// test each vertex's terms are counted, not their lengths summed (bounded_sums.hpp,
+// normals_with_counts below).
 #include <cmath>
 #include <mutex>
 #include <string>
@@ -379,10 +379,10 @@ void exact_lengths(const MeshView& mesh, const BlockBounds& bounds, Weighting we
 
 }  // namespace
 
-// From scratch, the sum of term lengths per vertex costs a fourth read-modify-write per corner
-// and, for area weighting, a square root per face: measured on the 5.2 M sphere, one thread,
-// 26.9 ms for the area scatter with lengths against 19.8 without (docs/benchmarks.md). Counting
-// the terms instead lets the bound of bounded_sums.hpp decide almost every vertex.
+// From scratch, the sum of term lengths per vertex costs a floating-point read-modify-write per
+// corner and, for area weighting, a square root per face; an integer count of the terms lets the
+// bound of bounded_sums.hpp decide almost every vertex instead (measured in docs/normals.md, The
+// cancellation test without length sums).
 Diagnostics normals_with_counts(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
                                 std::span<Vec3> out, BoundReport* report) {
   const std::size_t vertices = out.size();
@@ -408,12 +408,6 @@ Diagnostics normals_with_counts(const MeshView& mesh, const BlockBounds& bounds,
       mesh, weighting, scale, out, undecided.get(), [totals](std::size_t n, std::vector<float>&) { return totals[n]; },
       diagnostics);
   return diagnostics;
-}
-
-Diagnostics normals_in_given_order(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                   std::span<Vec3> out) {
-  if (weighting == Weighting::Area) return normals_with_counts(mesh, bounds, weighting, scale, out);
-  return normals_with_lengths(mesh, bounds, weighting, scale, out);
 }
 
 Diagnostics normals_on_renumbered_copy(const MeshView& mesh, std::span<const std::uint32_t> new_to_old,
@@ -442,7 +436,7 @@ namespace {
 Diagnostics compute(const MeshView& mesh, const detail::BlockBounds& bounds, float scale, std::span<Vec3> out,
                     const NormalOptions& options) {
   auto in_given_order = [&](const MeshView& m, const detail::BlockBounds& b, std::span<Vec3> o) {
-    return detail::normals_in_given_order(m, b, options.weighting, scale, o);
+    return detail::normals_with_counts(m, b, options.weighting, scale, o);
   };
   if (!detail::visits_vertices_poorly(mesh)) return in_given_order(mesh, bounds, out);
   const std::size_t vertices = mesh.vertex_count(), corners = mesh.indices.size();

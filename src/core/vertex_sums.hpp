@@ -58,13 +58,9 @@ Diagnostics normals_with_lengths(const MeshView& mesh, const BlockBounds& bounds
 
 // The same through term counts and the bound of bounded_sums.hpp (the undecided vertices' length
 // sums computed exactly, or everything redone by normals_with_lengths when they are too many):
-// bitwise the same result, and what vertex_normals uses for area weighting.
+// bitwise the same result, and what vertex_normals uses (docs/normals.md).
 Diagnostics normals_with_counts(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
                                 std::span<Vec3> out, BoundReport* report = nullptr);
-
-// normals_with_counts for area weighting, normals_with_lengths for the others (docs/benchmarks.md).
-Diagnostics normals_in_given_order(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                   std::span<Vec3> out);
 
 // vertex_normals over a Topology, for callers that have checked the positions (size, finite)
 // and hold their scale: no second pass over them, and options.strict is the caller's to apply.

@@ -1,7 +1,7 @@
 // Two paths decide most cancellation tests with the bound of src/core/bounded_sums.hpp instead
 // of summing every term's length: vertex normals over a Topology (topology_vertex_normals.cpp)
-// and, from scratch, the counted sums that vertex_normals uses for area weighting
-// (normals_with_counts, vertex_normals.cpp). Every case here checks that neither changes a bit
+// and, from scratch, the counted sums that vertex_normals uses (normals_with_counts,
+// vertex_normals.cpp). Every case here checks that neither changes a bit
 // of any normal or any count against the sums with lengths (normals_with_lengths), and that the
 // case really took the branch it is meant to: decided by the bound, exact sums for the undecided
 // vertices, or the sums redone when too many were undecided.

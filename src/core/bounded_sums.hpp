@@ -1,5 +1,5 @@
 // Internal to src/core: the cancellation test decided by a bound, without each vertex's sum of
-// term lengths (docs/normals.md, Degenerate but valid input, and Topology reuse).
+// term lengths (docs/normals.md, The cancellation test without length sums).
 //
 // The test compares |sum of v's terms| with 1e-4 times the sum of their lengths. When v has k
 // terms and no term of the mesh is longer than L, the k lengths sum in float to less than 2 k L

@@ -109,9 +109,9 @@ void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices
   if constexpr (W == Weighting::Area && T != Tally::lengths) {
     // Area terms are the face vectors N themselves, and of their lengths only the largest is
     // wanted (with the term counts, from scratch): keep the largest |N|^2 and take one square
-    // root at the end (sqrt is monotonic and correctly
-    // rounded, so that is the same float) instead of one per face: 10% of the Topology path's
-    // time on one thread (measured on the 5.2 M sphere, docs/benchmarks.md).
+    // root at the end (sqrt is monotonic and correctly rounded, so that is the same float)
+    // instead of one per face: 10% of the Topology path's time on one thread (measured on the
+    // 5.2 M sphere, docs/benchmarks.md).
     float largest_squared = target.largest * target.largest;
     for_touching_faces(indices, face_begin, face_end, inside, first, end, [&](const std::uint32_t* v) {
       const Vec3 p0 = positions[v[0]];

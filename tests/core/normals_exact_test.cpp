@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "normalkit/generate.hpp"
 #include "normalkit/normals.hpp"
 #include "reference_normals.hpp"
 #include "test_support.hpp"
@@ -118,6 +119,28 @@ TEST(FaceNormals, ZeroAreaFacesAreZeroAndCounted) {
   EXPECT_EQ(d.degenerate_faces, 4u);
   EXPECT_EQ(d.isolated_vertices, 0u);
   EXPECT_EQ(d.cancelled_vertices, 0u);
+}
+
+TEST(FaceNormals, TriangleMeshesGiveThePolygonPathsBits) {
+  // Triangle meshes take a batched path (64 faces at a time, normalised in SIMD); the same faces
+  // given face offsets take the per-face polygon path. Bitwise the same, +0 included: besides
+  // 1280 sphere faces (batches of 64, and a last partial one), a repeated index, collinear
+  // corners, and a face whose cross product (x about -4e-33 after the mesh's scale) squares to
+  // zero in float, so its length is 0 and its normal must be +0, not -0.
+  Mesh m = nk::icosphere(3);
+  const std::uint32_t base = std::uint32_t(m.positions.size());
+  m.positions.insert(m.positions.end(), {{2, 0, 0}, {3, 0, 0}, {4, 0, 0}, {2, 1e-15f, 0}, {2, 0, 1e-15f}});
+  m.indices.insert(m.indices.end(), {base, base, base + 1, base, base + 1, base + 2, base, base + 4, base + 3});
+  Mesh polygons = m;
+  for (std::uint32_t c = 0; c <= polygons.indices.size(); c += 3) polygons.face_offsets.push_back(c);
+  std::vector<Vec3> triangles_out(m.face_count()), polygons_out(m.face_count());
+  const nk::Diagnostics t = nk::face_normals(m.view(), triangles_out);
+  const nk::Diagnostics p = nk::face_normals(polygons.view(), polygons_out);
+  EXPECT_EQ(nk::reference::first_difference(triangles_out, polygons_out), triangles_out.size());
+  EXPECT_EQ(t.degenerate_faces, 3u);
+  EXPECT_EQ(p.degenerate_faces, 3u);
+  EXPECT_EQ(std::signbit(triangles_out.back().x), false);
+  EXPECT_EQ(triangles_out.back(), (Vec3{0, 0, 0}));
 }
 
 // ---- vertex normals: every vertex of one flat face has the face normal -------------------------

@@ -187,8 +187,14 @@ void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float
   }
 }
 
-void accumulate_polygons(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                         SumTarget& target, std::uint32_t first, std::uint32_t end, std::size_t& degenerate) {
+// For each face of the blocks that reach into [first, end) with a corner in that range for which
+// wanted(v) holds, in face order: its terms from face_terms (the one term function of every
+// path), then visit(corner, size, direction, direction_length, weights), or degenerate(corner)
+// when it has none. The polygon scatter and the exact length sums of normals_with_counts.
+template <typename Wanted, typename Degenerate, typename Visit>
+void for_face_terms(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                    std::uint32_t first, std::uint32_t end, const Wanted& wanted, const Degenerate& degenerate,
+                    const Visit& visit) {
   const std::size_t faces = mesh.face_count();
   std::vector<float> weights;
   for (std::size_t b = 0; b < bounds.block_count(); ++b) {
@@ -198,27 +204,40 @@ void accumulate_polygons(const MeshView& mesh, const BlockBounds& bounds, Weight
       const std::size_t begin = mesh.face_begin(f), size = mesh.face_size(f);
       const std::uint32_t* corner = mesh.indices.data() + begin;
       bool touches = false;
-      for (std::size_t k = 0; k < size; ++k) touches |= corner[k] >= first && corner[k] < end;
+      for (std::size_t k = 0; k < size; ++k) touches |= corner[k] >= first && corner[k] < end && wanted(corner[k]);
       if (!touches) continue;
       auto position = [&](std::size_t k) { return mesh.positions[corner[k]]; };
       weights.resize(size);
       Vec3 direction;
       float direction_length = 0;
       if (!face_terms(weighting, size, position, scale, direction, direction_length, weights.data())) {
-        if (corner[0] >= first && corner[0] < end) ++degenerate;
+        degenerate(corner);
         continue;
       }
-      for (std::size_t k = 0; k < size; ++k) {
-        if (!(corner[k] >= first && corner[k] < end)) continue;
-        if (target.magnitudes)
-          target.add<Tally::lengths>(corner[k], direction, direction_length, weights[k]);
-        else if (target.counts)
-          target.add<Tally::counts>(corner[k], direction, direction_length, weights[k]);
-        else
-          target.add<Tally::largest>(corner[k], direction, direction_length, weights[k]);
-      }
+      visit(corner, size, direction, direction_length, weights.data());
     }
   }
+}
+
+void accumulate_polygons(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                         SumTarget& target, std::uint32_t first, std::uint32_t end, std::size_t& degenerate) {
+  auto any = [](std::uint32_t) { return true; };
+  auto count_degenerate = [&](const std::uint32_t* corner) {
+    if (corner[0] >= first && corner[0] < end) ++degenerate;
+  };
+  for_face_terms(mesh, bounds, weighting, scale, first, end, any, count_degenerate,
+                 [&](const std::uint32_t* corner, std::size_t size, const Vec3& direction, float direction_length,
+                     const float* weights) {
+                   for (std::size_t k = 0; k < size; ++k) {
+                     if (!(corner[k] >= first && corner[k] < end)) continue;
+                     if (target.magnitudes)
+                       target.add<Tally::lengths>(corner[k], direction, direction_length, weights[k]);
+                     else if (target.counts)
+                       target.add<Tally::counts>(corner[k], direction, direction_length, weights[k]);
+                     else
+                       target.add<Tally::largest>(corner[k], direction, direction_length, weights[k]);
+                   }
+                 });
 }
 
 }  // namespace
@@ -350,30 +369,17 @@ namespace {
 // with lengths adds them (same term function, ascending face order); other entries untouched.
 void exact_lengths(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
                    const std::uint8_t* wanted, float* magnitudes) {
-  const std::size_t faces = mesh.face_count();
-  for_vertex_ranges(mesh.vertex_count(), faces, bounds, [&](std::uint32_t first, std::uint32_t end) {
+  for_vertex_ranges(mesh.vertex_count(), mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
     for (std::uint32_t v = first; v < end; ++v)
       if (wanted[v]) magnitudes[v] = 0;
-    std::vector<float> weights;
-    for (std::size_t b = 0; b < bounds.block_count(); ++b) {
-      if (!block_touches(bounds, b, first, end)) continue;
-      const std::size_t face_end = std::min(faces, (b + 1) * faces_per_block);
-      for (std::size_t f = b * faces_per_block; f < face_end; ++f) {
-        const std::size_t begin = mesh.face_begin(f), size = mesh.face_size(f);
-        const std::uint32_t* corner = mesh.indices.data() + begin;
-        auto mine = [&](std::size_t k) { return corner[k] >= first && corner[k] < end && wanted[corner[k]]; };
-        bool any = false;
-        for (std::size_t k = 0; k < size; ++k) any |= mine(k);
-        if (!any) continue;
-        auto position = [&](std::size_t k) { return mesh.positions[corner[k]]; };
-        weights.resize(size);
-        Vec3 direction;
-        float direction_length = 0;
-        if (!face_terms(weighting, size, position, scale, direction, direction_length, weights.data())) continue;
-        for (std::size_t k = 0; k < size; ++k)
-          if (mine(k)) magnitudes[corner[k]] += direction_length * weights[k];
-      }
-    }
+    auto flagged = [wanted](std::uint32_t v) { return wanted[v] != 0; };
+    for_face_terms(
+        mesh, bounds, weighting, scale, first, end, flagged, [](const std::uint32_t*) {},
+        [&](const std::uint32_t* corner, std::size_t size, const Vec3&, float direction_length, const float* weights) {
+          for (std::size_t k = 0; k < size; ++k)
+            if (corner[k] >= first && corner[k] < end && wanted[corner[k]])
+              magnitudes[corner[k]] += direction_length * weights[k];
+        });
   });
 }
 

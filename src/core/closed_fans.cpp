@@ -233,15 +233,11 @@ std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertic
 }
 
 // Runs body(i) for i in [0, count), in parallel when the mesh is large enough (mesh_scan.hpp's
-// one size rule).
+// for_chunks, one index per chunk at least).
 template <typename Body>
 void for_each_index(std::size_t count, std::size_t faces, const Body& body) {
-  if (faces < parallel_face_threshold) {
-    for (std::size_t i = 0; i < count; ++i) body(i);
-    return;
-  }
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i < range.end(); ++i) body(i);
+  for_chunks(count, faces, 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) body(i);
   });
 }
 

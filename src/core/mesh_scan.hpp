@@ -56,6 +56,11 @@ BlockBounds check_indices(const MeshView& mesh);
 // Throws nk::Error when the mesh has more corners than a Topology's 32-bit corner ids can hold.
 void check_corner_count(const MeshView& mesh);
 
+// Runs body(first, end) over [0, count) in parallel chunks of at least `grain` for a mesh of
+// parallel_face_threshold faces or more, else at once on the calling thread.
+template <typename Body>
+void for_chunks(std::size_t count, std::size_t faces, std::size_t grain, const Body& body);
+
 // Runs body(first_vertex, end_vertex) for a partition of [0, vertex_count) into contiguous
 // ranges, in parallel. Which partition is chosen may depend on the thread count; kernels that
 // use it must give each vertex the same result whatever its range (they sum in face order).

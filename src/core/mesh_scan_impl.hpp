@@ -3,10 +3,18 @@
 
 #include <algorithm>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 namespace nk::detail {
+
+template <typename Body>
+void for_chunks(std::size_t count, std::size_t faces, std::size_t grain, const Body& body) {
+  if (faces < parallel_face_threshold) return body(std::size_t(0), count);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, grain),
+                    [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+}
 
 template <typename Body>
 void for_vertex_ranges(std::size_t vertex_count, std::size_t face_count, const BlockBounds& bounds, const Body& body) {

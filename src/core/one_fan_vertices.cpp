@@ -29,14 +29,6 @@ constexpr double cone_margin_radians = 1e-3;
 constexpr double max_cone_radians = 80 * std::numbers::pi / 180;
 constexpr double min_crease_radians = 1 * std::numbers::pi / 180;
 
-// Runs body(first, end) over [0, count) in parallel chunks for large meshes, else at once.
-template <typename Body>
-void for_chunks(std::size_t count, std::size_t faces, std::size_t grain, const Body& body) {
-  if (faces < parallel_face_threshold) return body(std::size_t(0), count);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, grain),
-                    [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
-}
-
 // The neighbours of a corner of the Topology, in its face.
 CornerNeighbours neighbours_of(const Topology& topology, std::uint32_t corner) {
   const std::span<const std::uint32_t> indices = topology.indices();

@@ -21,6 +21,9 @@
 //                           in L1 and L2: per face against scatter/cross, the part memory plays
 //   scatter/cross/masked16  one 16-byte masked load and store per vertex instead of three scalar
 //                           ones (AVX-512F and VL builds only)
+//   scatter/cross/float4    each vertex's sum a 16-byte aligned record (x, y, z, term count),
+//                           one aligned load, add and store per corner (AVX-512F and VL builds
+//                           only, like masked16): what src/core/record_sums.cpp does
 //   scatter/cross/strips    the faces as triangle strips (meshopt_stripify on the given face
 //                           order), each vertex's terms from consecutive triangles of a strip
 //                           added up in registers and stored once: fewer loads and stores per
@@ -251,6 +254,45 @@ void scatter_cross_masked16(benchmark::State& state) {
 }
 #endif
 
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+// scatter/cross with each vertex's sum a 16-byte aligned record (x, y, z, term count): one
+// aligned load, add and store per corner, no overlapping records; positions read by plain
+// 16-byte loads (x, y, z and the next vertex's x, from a copy with one padding entry), what
+// src/core/record_sums.cpp does.
+void scatter_cross_float4(benchmark::State& state) {
+  const nk::Mesh& mesh = sphere();
+  struct alignas(16) Record {
+    float lanes[4];
+  };
+  std::vector<Record> records(mesh.vertex_count());
+  auto* sums = reinterpret_cast<__m128*>(records.data());
+  std::vector<nk::Vec3> padded = mesh.positions;
+  padded.push_back({});
+  const float* p = &padded[0].x;
+  const std::uint32_t* indices = mesh.indices.data();
+  const __m128 one = _mm_setr_ps(0, 0, 0, 1);
+  const __m128 keep = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, 0));
+  for (auto _ : state) {
+    std::fill(records.begin(), records.end(), Record{});
+    __m128* s = sums;
+    for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+      const std::uint32_t* v = indices + 3 * f;
+      const __m128 a = _mm_loadu_ps(p + 3 * v[0]);
+      const __m128 e1 = _mm_sub_ps(_mm_loadu_ps(p + 3 * v[1]), a);
+      const __m128 e2 = _mm_sub_ps(_mm_loadu_ps(p + 3 * v[2]), a);
+      const __m128 e1_yzx = _mm_shuffle_ps(e1, e1, _MM_SHUFFLE(3, 0, 2, 1));
+      const __m128 e2_yzx = _mm_shuffle_ps(e2, e2, _MM_SHUFFLE(3, 0, 2, 1));
+      const __m128 t = _mm_sub_ps(_mm_mul_ps(e1, e2_yzx), _mm_mul_ps(e1_yzx, e2));
+      const __m128 n = _mm_add_ps(_mm_and_ps(keep, _mm_shuffle_ps(t, t, _MM_SHUFFLE(3, 0, 2, 1))), one);
+      for (int k = 0; k < 3; ++k) s[v[k]] = _mm_add_ps(s[v[k]], n);
+    }
+    benchmark::DoNotOptimize(records.data());
+    benchmark::ClobberMemory();
+  }
+  set_rate(state);
+}
+#endif
+
 // scatter/cross run by two threads at once, each over the whole mesh into its own sums; the
 // time is per thread (each thread's own loop), to set against scatter/cross on one.
 void scatter_cross_twice(benchmark::State& state) {
@@ -354,6 +396,7 @@ BENCHMARK(scatter_cross_strips<false>)->Name("scatter/cross/strips")->Unit(bench
 BENCHMARK(scatter_cross_strips<true>)->Name("scatter/cross/strips-optimised")->Unit(benchmark::kMillisecond);
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 BENCHMARK(scatter_cross_masked16)->Name("scatter/cross/masked16")->Unit(benchmark::kMillisecond);
+BENCHMARK(scatter_cross_float4)->Name("scatter/cross/float4")->Unit(benchmark::kMillisecond);
 #endif
 BENCHMARK(scatter_cross_twice)
     ->Name("scatter/cross/twice")

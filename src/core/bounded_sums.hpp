@@ -42,6 +42,21 @@ struct BoundCounts {
   std::size_t undecided = 0;  // flagged in `undecided`, their sums left as they are
 };
 
+// The bound on one vertex whose k = count terms sum to (x, y, z), with limit = bound_factor * L:
+// the sum is multiplied by `factor` -- 1 / |sum| when decided, 1 when left open for the exact
+// decision, 0 when it has no terms (`none`).
+struct BoundStep {
+  float factor;
+  std::uint32_t none, open;  // 0 or 1; 32-bit like the float lanes of the loops using it
+};
+inline BoundStep bound_step(float x, float y, float z, std::uint32_t count, float limit) {
+  const float sum_length = std::sqrt(x * x + y * y + z * z);
+  const bool none = count == 0;
+  const bool decided = (count <= max_bounded_corners) & (sum_length > limit * float(count));
+  const float kept = none ? 0.0f : 1.0f;
+  return {decided ? 1.0f / sum_length : kept, none, std::uint32_t(!decided & !none)};
+}
+
 // How normalise_by_bound reads k: terms[n], or terms[n + 1] - terms[n] from a Topology's offsets.
 enum class TermCounts { counts, offsets };
 
@@ -64,17 +79,13 @@ BoundCounts normalise_by_bound(std::span<Vec3> sums, float largest, const std::u
         for (std::size_t n = range.begin(); n < end; ++n) {
           const std::uint32_t count = C == TermCounts::counts ? k[n] : k[n + 1] - k[n];
           const float x = sum[3 * n], y = sum[3 * n + 1], z = sum[3 * n + 2];
-          const float sum_length = std::sqrt(x * x + y * y + z * z);
-          const bool none = count == 0;
-          const bool decided = (count <= max_bounded_corners) & (sum_length > limit * float(count));
-          const float kept = none ? 0.0f : 1.0f;
-          const float factor = decided ? 1.0f / sum_length : kept;
-          sum[3 * n] = x * factor;
-          sum[3 * n + 1] = y * factor;
-          sum[3 * n + 2] = z * factor;
-          open[n] = !decided & !none;
-          empty += none;
-          undecided_here += !decided & !none;
+          const BoundStep step = bound_step(x, y, z, count, limit);
+          sum[3 * n] = x * step.factor;
+          sum[3 * n + 1] = y * step.factor;
+          sum[3 * n + 2] = z * step.factor;
+          open[n] = std::uint8_t(step.open);
+          empty += step.none;
+          undecided_here += step.open;
         }
         c.empty += empty, c.undecided += undecided_here;
         return c;

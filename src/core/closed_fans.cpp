@@ -7,6 +7,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <numeric>
 #include <vector>
@@ -23,6 +24,7 @@
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/topology.hpp"
 #include "one_fan_vertices.hpp"
+#include "record_sums.hpp"
 #include "smooth_fans.hpp"
 #include "vertex_order.hpp"
 #include "vertex_sums.hpp"
@@ -86,8 +88,9 @@ struct alignas(64) CornerBatch {
 
   // Also writes each corner's u to out[3 i + k]. (Split into loops of one kind each, which the
   // compiler turns into vector gathers, this took 10% longer.)
-  void load(const Vec3* positions, const Vec3* axis, const std::uint32_t* indices, std::size_t count, Vec3* out) {
-    for (std::size_t i = 0; i < count; ++i)
+  void load_from(const Vec3* positions, const Vec3* axis, const std::uint32_t* indices, std::size_t begin,
+                 std::size_t count, Vec3* out) {
+    for (std::size_t i = begin; i < count; ++i)
       for (std::size_t k = 0; k < 3; ++k) {
         const std::uint32_t v = indices[3 * i + k];
         const Vec3 p = positions[v], u = axis[v];
@@ -96,6 +99,50 @@ struct alignas(64) CornerBatch {
         ux[k][i] = u.x, uy[k][i] = u.y, uz[k][i] = u.z;
         index[k][i] = v;
       }
+  }
+
+  // load for the four faces [i, i + 4): each position and u read by one 16-byte load (x, y, z
+  // and the next vertex's x: the caller guarantees that no index is the last position, and
+  // axis has a padding entry), transposed into the arrays corner by corner, and the twelve
+  // corners' u written to out as nine 16-byte stores: 39 stores for the four faces instead of
+  // 120 scalar ones, which made the pass store-bound.
+  void load_four(const Vec3* positions, const Vec3* axis, const std::uint32_t* indices, std::size_t i, Vec3* out) {
+    using Lanes = float __attribute__((vector_size(16)));
+    Lanes p[3][4], u[3][4];
+    for (std::size_t j = 0; j < 4; ++j)
+      for (std::size_t k = 0; k < 3; ++k) {
+        const std::uint32_t v = indices[3 * (i + j) + k];
+        index[k][i + j] = v;
+        std::memcpy(&p[k][j], positions + v, sizeof(Lanes));
+        std::memcpy(&u[k][j], axis + v, sizeof(Lanes));
+      }
+    // Lanes 0-2 of four records a, b, c, d as their x, y and z side by side.
+    auto transpose = [](const Lanes* r, float* xs, float* ys, float* zs) {
+      const Lanes ab = __builtin_shufflevector(r[0], r[1], 0, 4, 1, 5),
+                  cd = __builtin_shufflevector(r[2], r[3], 0, 4, 1, 5);
+      const Lanes ab_z = __builtin_shufflevector(r[0], r[1], 2, 6, 3, 7);
+      const Lanes cd_z = __builtin_shufflevector(r[2], r[3], 2, 6, 3, 7);
+      const Lanes x4 = __builtin_shufflevector(ab, cd, 0, 1, 4, 5), y4 = __builtin_shufflevector(ab, cd, 2, 3, 6, 7);
+      const Lanes z4 = __builtin_shufflevector(ab_z, cd_z, 0, 1, 4, 5);
+      std::memcpy(xs, &x4, sizeof x4), std::memcpy(ys, &y4, sizeof y4), std::memcpy(zs, &z4, sizeof z4);
+    };
+    for (std::size_t k = 0; k < 3; ++k) {
+      transpose(p[k], &x[k][i], &y[k][i], &z[k][i]);
+      transpose(u[k], &ux[k][i], &uy[k][i], &uz[k][i]);
+    }
+    // The corners in out's order, 3 j + k, packed: every four corners' x, y, z fill three lanes.
+    float* const packed = &out[3 * i].x;
+    for (std::size_t c = 0; c < 12; c += 4) {
+      const Lanes& c0 = u[c % 3][c / 3];
+      const Lanes& c1 = u[(c + 1) % 3][(c + 1) / 3];
+      const Lanes& c2 = u[(c + 2) % 3][(c + 2) / 3];
+      const Lanes& c3 = u[(c + 3) % 3][(c + 3) / 3];
+      const Lanes l0 = __builtin_shufflevector(c0, c1, 0, 1, 2, 4), l1 = __builtin_shufflevector(c1, c2, 1, 2, 4, 5);
+      const Lanes l2 = __builtin_shufflevector(c2, c3, 2, 4, 5, 6);
+      std::memcpy(packed + 3 * c, &l0, sizeof l0);
+      std::memcpy(packed + 3 * c + 4, &l1, sizeof l1);
+      std::memcpy(packed + 3 * c + 8, &l2, sizeof l2);
+    }
   }
 
   void compute(std::size_t count, float scale, float cone_cos2) {
@@ -143,6 +190,7 @@ struct FacePass {
   const Vec3* axis;
   Vec3* out;
   float scale, cone_cos2;
+  std::uint32_t last;  // the last vertex, whose position cannot be read with 16 bytes
 
   // Faces [face_begin, face_end): their corners get their vertices' u, and their terms are
   // added into `states`.
@@ -150,7 +198,13 @@ struct FacePass {
     const FacePass p = *this;  // on the stack: stores through out and states cannot alias it
     for (std::size_t f0 = face_begin; f0 < face_end; f0 += CornerBatch::capacity) {
       const std::size_t count = std::min(CornerBatch::capacity, face_end - f0);
-      batch.load(p.positions, p.axis, p.indices + 3 * f0, count, p.out + 3 * f0);
+      const std::uint32_t* face_indices = p.indices + 3 * f0;
+      std::uint32_t uses_last = 0;
+      for (std::size_t c = 0; c < 3 * count; ++c) uses_last |= std::uint32_t(face_indices[c] == p.last);
+      std::size_t wide = 0;
+      if (!uses_last)
+        for (; wide + 4 <= count; wide += 4) batch.load_four(p.positions, p.axis, face_indices, wide, p.out + 3 * f0);
+      batch.load_from(p.positions, p.axis, face_indices, wide, count, p.out + 3 * f0);
       batch.compute(count, p.scale, p.cone_cos2);
       for (std::size_t i = 0; i < count; ++i)
         for (std::size_t k = 0; k < 3; ++k) {
@@ -451,16 +505,18 @@ FanCounts group_listed(const MeshView& mesh, const BlockBounds& bounds, const Ev
 // which no face is inside the cone of, and a vertex whose faces are all inside the cone of
 // u = sum / |sum| has sum . u >= cos(80 deg) times the sum of the terms' lengths, far above the
 // cancellation threshold, so a cancelling vertex always fails the cone test and is grouped.
+// The sums come from record_sums_by_bound, which normalises every vertex the bound decides by
+// that expression already; the few it leaves undecided are normalised here.
 void normalise_sums(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
                     std::span<Vec3> axis) {
-  accumulate_vertex_sums(mesh, bounds, weighting, scale, axis, {});
+  const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(axis.size());
+  if (record_sums_by_bound(mesh, bounds, weighting, scale, axis, undecided.get()).bound.undecided == 0) return;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, axis.size(), 1 << 14), [&](const auto& range) {
-    float* __restrict sum = &axis[0].x;
     for (std::size_t v = range.begin(); v < range.end(); ++v) {
-      const float x = sum[3 * v], y = sum[3 * v + 1], z = sum[3 * v + 2];
-      const float sum_length = std::sqrt(x * x + y * y + z * z);
-      const float factor = sum_length > 0 ? 1.0f / sum_length : 0.0f;
-      sum[3 * v] = x * factor, sum[3 * v + 1] = y * factor, sum[3 * v + 2] = z * factor;
+      if (!undecided[v]) continue;
+      const Vec3 sum = axis[v];
+      const float sum_length = std::sqrt(sum.x * sum.x + sum.y * sum.y + sum.z * sum.z);
+      axis[v] = sum * (sum_length > 0 ? 1.0f / sum_length : 0.0f);
     }
   });
 }
@@ -490,12 +546,15 @@ std::optional<CornerDiagnostics> corner_normals_without_topology(const MeshView&
   if (!one_fan_shortcut_applies(rules) || visits_vertices_poorly(mesh)) return std::nullopt;
 
   // Step 1: the vertex normals, the axis of each vertex's cone and what its corners get.
-  const LargeBuffer<Vec3> axis = make_large_buffer<Vec3>(vertices);
+  // One padding entry, for CornerBatch::load_four's 16-byte loads.
+  const LargeBuffer<Vec3> axis = make_large_buffer<Vec3>(vertices + 1);
+  axis[vertices] = Vec3{};
   normalise_sums(mesh, bounds, options.weighting, scale, {axis.get(), vertices});
 
   // Steps 2 and 3.
   const float cone = one_fan_cone_cos(rules);
-  const FacePass pass{mesh.positions.data(), mesh.indices.data(), axis.get(), out.data(), scale, cone * cone};
+  const FacePass pass{mesh.positions.data(), mesh.indices.data(),        axis.get(), out.data(), scale,
+                      cone * cone,           std::uint32_t(vertices - 1)};
   const LargeBuffer<std::uint8_t> grouped_flags = make_large_buffer<std::uint8_t>(vertices);
   std::vector<std::size_t> chunk_starts;
   const std::size_t fans = fan_pass(pass, faces, vertices, grouped_flags.get(), chunk_starts);

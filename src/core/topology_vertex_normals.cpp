@@ -18,6 +18,7 @@
 #include "normalkit/error.hpp"
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/topology.hpp"
+#include "record_sums.hpp"
 #include "vertex_sums.hpp"
 
 namespace nk::detail {
@@ -42,17 +43,20 @@ float exact_magnitude(const Topology& topology, const MeshView& mesh, Weighting 
   return total;
 }
 
-// Normalises sums (numbered as `summed`, whose vertex n has offsets[n + 1] - offsets[n] corners;
-// vertex_of(n) is its Topology vertex) with the bound of bounded_sums.hpp, and the
-// undecided vertices with their exact length sums, as finish_vertex_normals would. Returns
-// false, with sums unusable, when too many are undecided.
+// The sums of `summed` (the Topology's mesh `mesh`, or its renumbered copy with vertex_of(n)
+// the Topology vertex of n; its vertex n has offsets[n + 1] - offsets[n] corners) into out,
+// normalised by the bound of bounded_sums.hpp, and the undecided vertices with their exact
+// length sums, as finish_vertex_normals would. Returns false, with out unusable, when too many
+// are undecided.
 template <typename VertexOf>
-bool finish_with_bound(const Topology& topology, const MeshView& mesh, const MeshView& summed,
-                       const std::uint32_t* offsets, const VertexOf& vertex_of, Weighting weighting, float scale,
-                       float largest, std::span<Vec3> sums, Diagnostics& diagnostics, BoundReport& report) {
-  const std::size_t count = sums.size();
+bool bounded_sums(const Topology& topology, const MeshView& mesh, const MeshView& summed, const BlockBounds& bounds,
+                  const std::uint32_t* offsets, const VertexOf& vertex_of, Weighting weighting, float scale,
+                  std::span<Vec3> out, Diagnostics& diagnostics, BoundReport& report) {
+  const std::size_t count = out.size();
   const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(count);
-  const BoundCounts first = normalise_by_bound<TermCounts::offsets>(sums, largest, offsets, undecided.get());
+  const BoundedSums sums = sums_by_bound(summed, bounds, weighting, scale, out, undecided.get(), offsets);
+  diagnostics.degenerate_faces = sums.degenerate_faces;
+  const BoundCounts first = sums.bound;
   report.undecided = first.undecided;
   if (first.undecided > count / undecided_share) return false;
   diagnostics.isolated_vertices = first.empty;
@@ -60,7 +64,7 @@ bool finish_with_bound(const Topology& topology, const MeshView& mesh, const Mes
   if (first.undecided == 0) return true;
 
   decide_undecided(
-      summed, weighting, scale, sums, undecided.get(),
+      summed, weighting, scale, out, undecided.get(),
       [&](std::size_t n, std::vector<float>& weights) {
         return exact_magnitude(topology, mesh, weighting, scale, std::uint32_t(vertex_of(n)), weights);
       },
@@ -75,10 +79,7 @@ Diagnostics bounded_normals(const Topology& topology, const MeshView& mesh, cons
                             const BlockBounds& bounds, const std::uint32_t* offsets, const VertexOf& vertex_of,
                             Weighting weighting, float scale, std::span<Vec3> out, BoundReport& report) {
   Diagnostics diagnostics;
-  const SumResult sums = accumulate_vertex_sums(summed, bounds, weighting, scale, out, {});
-  diagnostics.degenerate_faces = sums.degenerate_faces;
-  if (finish_with_bound(topology, mesh, summed, offsets, vertex_of, weighting, scale, sums.largest_term, out,
-                        diagnostics, report))
+  if (bounded_sums(topology, mesh, summed, bounds, offsets, vertex_of, weighting, scale, out, diagnostics, report))
     return diagnostics;
   report.redone = true;
   return normals_with_lengths(summed, bounds, weighting, scale, out);

@@ -13,6 +13,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #include "corner_terms.hpp"
 
@@ -35,13 +36,49 @@ struct alignas(64) TriangleBatch {
 
   // Positions of `count` <= capacity triangles whose corner indices start at `indices`.
   void load(const Vec3* positions, const std::uint32_t* indices, std::size_t count) {
-    for (std::size_t i = 0; i < count; ++i) {
+    load_from(positions, indices, 0, count);
+  }
+
+  // Triangles [begin, count) of load.
+  void load_from(const Vec3* positions, const std::uint32_t* indices, std::size_t begin, std::size_t count) {
+    for (std::size_t i = begin; i < count; ++i) {
       const Vec3 &p0 = positions[indices[3 * i]], &p1 = positions[indices[3 * i + 1]],
                  &p2 = positions[indices[3 * i + 2]];
       x0[i] = p0.x, y0[i] = p0.y, z0[i] = p0.z;
       x1[i] = p1.x, y1[i] = p1.y, z1[i] = p1.z;
       x2[i] = p2.x, y2[i] = p2.y, z2[i] = p2.z;
     }
+  }
+
+  // load, for triangles none of whose indices is the last vertex: each position read with one
+  // 16-byte load (x, y, z and the next vertex's x), four triangles' corners transposed into
+  // the arrays at a time -- 12 loads and 18 shuffles per four triangles instead of 36 scalar
+  // loads and stores.
+  void load_wide(const Vec3* positions, const std::uint32_t* indices, std::size_t count) {
+    using Lanes = float __attribute__((vector_size(16)));
+    auto at = [&](std::size_t c) {
+      Lanes p;
+      std::memcpy(&p, positions + indices[c], sizeof p);
+      return p;
+    };
+    float* const xs[3] = {x0, x1, x2};
+    float* const ys[3] = {y0, y1, y2};
+    float* const zs[3] = {z0, z1, z2};
+    std::size_t i = 0;
+    for (; i + 4 <= count; i += 4) {
+      for (int k = 0; k < 3; ++k) {
+        const Lanes a = at(3 * i + k), b = at(3 * i + 3 + k), c = at(3 * i + 6 + k), d = at(3 * i + 9 + k);
+        const Lanes ab01 = __builtin_shufflevector(a, b, 0, 4, 1, 5), cd01 = __builtin_shufflevector(c, d, 0, 4, 1, 5);
+        const Lanes ab2 = __builtin_shufflevector(a, b, 2, 6, 3, 7), cd2 = __builtin_shufflevector(c, d, 2, 6, 3, 7);
+        const Lanes x = __builtin_shufflevector(ab01, cd01, 0, 1, 4, 5);
+        const Lanes y = __builtin_shufflevector(ab01, cd01, 2, 3, 6, 7);
+        const Lanes z = __builtin_shufflevector(ab2, cd2, 0, 1, 4, 5);
+        std::memcpy(xs[k] + i, &x, sizeof x);
+        std::memcpy(ys[k] + i, &y, sizeof y);
+        std::memcpy(zs[k] + i, &z, sizeof z);
+      }
+    }
+    if (i < count) load_from(positions, indices, i, count);
   }
 
   template <Weighting W>

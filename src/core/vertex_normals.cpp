@@ -23,6 +23,8 @@
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/topology.hpp"
 #include "normalkit/weld.hpp"
+#include "record_sums.hpp"
+#include "touching_faces.hpp"
 #include "triangle_batch.hpp"
 #include "vertex_order.hpp"
 #include "vertex_sums.hpp"
@@ -55,95 +57,34 @@ struct SumTarget {
   }
 };
 
-// Adds one triangle's terms to the corners in [first, end) (all of them when `all`).
-template <Tally T>
+// Adds one triangle's terms, with their lengths, to the corners in [first, end) (all of them
+// when `all`).
 inline void add_triangle(const std::uint32_t* v, const Vec3& direction, float direction_length, const float* weight,
                          bool all, std::uint32_t first, std::uint32_t end, SumTarget& target) {
   for (int k = 0; k < 3; ++k) {
     if (!all && !(v[k] >= first && v[k] < end)) continue;
-    target.add<T>(v[k], direction, direction_length, weight[k]);
-  }
-}
-
-inline bool touches(const std::uint32_t* v, std::uint32_t first, std::uint32_t end) {
-  return (v[0] >= first && v[0] < end) || (v[1] >= first && v[1] < end) || (v[2] >= first && v[2] < end);
-}
-
-// True when a corner of faces [g, g_end) lies in [first, end). A task rescans every block that
-// reaches into its vertex range, and on a mesh in first-use order most of such a block's faces
-// are another range's, with a few that reach back to old vertices (on the 5.2 M sphere with 8
-// ranges, 1.75 block visits per block). One unsigned compare per index, which the compiler
-// vectorises, lets the loops below skip those faces a group at a time instead of testing each,
-// and the batched weightings no longer evaluate them at all (docs/benchmarks.md).
-inline bool group_touches(const std::uint32_t* indices, std::size_t g, std::size_t g_end, std::uint32_t first,
-                          std::uint32_t end) {
-  const std::uint32_t span = end - first;
-  std::uint32_t any = 0;
-  for (std::size_t c = 3 * g; c < 3 * g_end; ++c) any |= std::uint32_t(indices[c] - first < span);
-  return any != 0;
-}
-
-// Calls visit(v), v the face's three indices, for each face of [face_begin, face_end) with a
-// corner in [first, end) (every face when `inside`), in face order: 16 faces at a time through
-// group_touches, then face by face.
-template <typename Visit>
-inline void for_touching_faces(const std::uint32_t* indices, std::size_t face_begin, std::size_t face_end, bool inside,
-                               std::uint32_t first, std::uint32_t end, const Visit& visit) {
-  constexpr std::size_t group = 16;
-  for (std::size_t g = face_begin; g < face_end; g += group) {
-    const std::size_t g_end = std::min(face_end, g + group);
-    if (!inside && !group_touches(indices, g, g_end, first, end)) continue;
-    for (std::size_t f = g; f < g_end; ++f) {
-      const std::uint32_t* v = indices + 3 * f;
-      if (inside || touches(v, first, end)) visit(v);
-    }
+    target.add<Tally::lengths>(v[k], direction, direction_length, weight[k]);
   }
 }
 
 // Faces [face_begin, face_end) of one block, one face at a time (Area, Uniform).
-template <Weighting W, Tally T>
+template <Weighting W>
 void accumulate_block_scalar(const Vec3* positions, const std::uint32_t* indices, std::size_t face_begin,
                              std::size_t face_end, bool inside, float scale, std::uint32_t first, std::uint32_t end,
                              SumTarget& shared_target, std::size_t& degenerate) {
   SumTarget target = shared_target;  // a local copy stays in registers: stores to sums cannot alias it
-  if constexpr (W == Weighting::Area && T != Tally::lengths) {
-    // Area terms are the face vectors N themselves, and of their lengths only the largest is
-    // wanted (with the term counts, from scratch): keep the largest |N|^2 and take one square
-    // root at the end (sqrt is monotonic and correctly rounded, so that is the same float)
-    // instead of one per face: 10% of the Topology path's time on one thread (measured on the
-    // 5.2 M sphere, docs/benchmarks.md).
-    float largest_squared = target.largest * target.largest;
-    for_touching_faces(indices, face_begin, face_end, inside, first, end, [&](const std::uint32_t* v) {
-      const Vec3 p0 = positions[v[0]];
-      const Vec3 normal = cross((positions[v[1]] - p0) * scale, (positions[v[2]] - p0) * scale);
-      const float squared = dot(normal, normal);
-      if (!(squared > 0)) {  // triangle_terms' test: sqrt(x) > 0 exactly when x > 0
-        if (v[0] >= first && v[0] < end) ++degenerate;
-        return;
-      }
-      largest_squared = std::max(largest_squared, squared);
-      for (int k = 0; k < 3; ++k) {
-        if (!inside && !(v[k] >= first && v[k] < end)) continue;
-        target.sums[v[k]] += normal;
-        if constexpr (T == Tally::counts) ++target.counts[v[k]];
-      }
-    });
-    shared_target.largest = std::max(shared_target.largest, std::sqrt(largest_squared));
-    return;
-  }
   for_touching_faces(indices, face_begin, face_end, inside, first, end, [&](const std::uint32_t* v) {
     FaceTerms<3> terms;
     if (!triangle_terms<W>(positions[v[0]], positions[v[1]], positions[v[2]], scale, terms)) {
       if (v[0] >= first && v[0] < end) ++degenerate;  // counted once, by the owner of corner 0
       return;
     }
-    add_triangle<T>(v, terms.direction, terms.direction_length, terms.weight, inside, first, end, target);
+    add_triangle(v, terms.direction, terms.direction_length, terms.weight, inside, first, end, target);
   });
-  shared_target.largest = target.largest;
 }
 
 // The same through TriangleBatch, 64 faces at a time (every other weighting).
-template <Weighting W, Tally T>
+template <Weighting W>
 void accumulate_block_batched(const Vec3* positions, const std::uint32_t* indices, std::size_t face_begin,
                               std::size_t face_end, bool inside, float scale, std::uint32_t first, std::uint32_t end,
                               SumTarget& shared_target, std::size_t& degenerate) {
@@ -162,13 +103,12 @@ void accumulate_block_batched(const Vec3* positions, const std::uint32_t* indice
         continue;
       }
       const float weight[3] = {batch.w0[i], batch.w1[i], batch.w2[i]};
-      add_triangle<T>(v, batch.direction(i), batch.length[i], weight, inside, first, end, target);
+      add_triangle(v, batch.direction(i), batch.length[i], weight, inside, first, end, target);
     }
   }
-  shared_target.largest = target.largest;
 }
 
-template <Weighting W, Tally T>
+template <Weighting W>
 void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float scale, SumTarget& target,
                           std::uint32_t first, std::uint32_t end, std::size_t& degenerate) {
   const std::size_t faces = mesh.face_count();
@@ -178,11 +118,11 @@ void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float
     const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
     const bool inside = owns_all || (bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
     if constexpr (batch_pays<W>) {
-      accumulate_block_batched<W, T>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale,
-                                     first, end, target, degenerate);
+      accumulate_block_batched<W>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale,
+                                  first, end, target, degenerate);
     } else {
-      accumulate_block_scalar<W, T>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale,
-                                    first, end, target, degenerate);
+      accumulate_block_scalar<W>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale, first,
+                                 end, target, degenerate);
     }
   }
 }
@@ -256,20 +196,12 @@ SumResult accumulate_vertex_sums(const MeshView& mesh, const BlockBounds& bounds
     SumTarget target{sums.data(), tally == Tally::lengths ? magnitudes.data() : nullptr,
                      tally == Tally::counts ? counts.data() : nullptr};
     std::size_t degenerate = 0;
-    if (mesh.triangles_only()) {
-      dispatch(weighting, [&]<Weighting W>() {
-        switch (tally) {
-          case Tally::lengths:
-            accumulate_triangles<W, Tally::lengths>(mesh, bounds, scale, target, first, end, degenerate);
-            break;
-          case Tally::largest:
-            accumulate_triangles<W, Tally::largest>(mesh, bounds, scale, target, first, end, degenerate);
-            break;
-          case Tally::counts:
-            accumulate_triangles<W, Tally::counts>(mesh, bounds, scale, target, first, end, degenerate);
-            break;
-        }
-      });
+    // Triangle meshes have a scatter of their own for the sums with lengths; their counted and
+    // bounded sums are record_sums_by_bound's (record_sums.hpp), so here they would only come
+    // from a new caller, and take the polygon walk, which gives the same bits.
+    if (mesh.triangles_only() && tally == Tally::lengths) {
+      dispatch(weighting,
+               [&]<Weighting W>() { accumulate_triangles<W>(mesh, bounds, scale, target, first, end, degenerate); });
     } else {
       accumulate_polygons(mesh, bounds, weighting, scale, target, first, end, degenerate);
     }
@@ -385,6 +317,21 @@ void exact_lengths(const MeshView& mesh, const BlockBounds& bounds, Weighting we
 
 }  // namespace
 
+BoundedSums sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                          std::span<Vec3> out, std::uint8_t* undecided, const std::uint32_t* corner_offsets) {
+  if (mesh.triangles_only()) return record_sums_by_bound(mesh, bounds, weighting, scale, out, undecided);
+  if (corner_offsets) {
+    const SumResult sums = accumulate_vertex_sums(mesh, bounds, weighting, scale, out, {});
+    return {sums.degenerate_faces,
+            normalise_by_bound<TermCounts::offsets>(out, sums.largest_term, corner_offsets, undecided)};
+  }
+  const std::size_t vertices = out.size();
+  const LargeBuffer<std::uint32_t> counts = make_large_buffer<std::uint32_t>(vertices);
+  const SumResult sums = accumulate_vertex_sums(mesh, bounds, weighting, scale, out, {}, {counts.get(), vertices});
+  return {sums.degenerate_faces,
+          normalise_by_bound<TermCounts::counts>(out, sums.largest_term, counts.get(), undecided)};
+}
+
 // From scratch, the sum of term lengths per vertex costs a floating-point read-modify-write per
 // corner and, for area weighting, a square root per face; an integer count of the terms lets the
 // bound of bounded_sums.hpp decide almost every vertex instead (measured in docs/normals.md, The
@@ -393,13 +340,10 @@ Diagnostics normals_with_counts(const MeshView& mesh, const BlockBounds& bounds,
                                 std::span<Vec3> out, BoundReport* report) {
   const std::size_t vertices = out.size();
   Diagnostics diagnostics;
-  LargeBuffer<std::uint32_t> counts = make_large_buffer<std::uint32_t>(vertices);
-  const SumResult sums = accumulate_vertex_sums(mesh, bounds, weighting, scale, out, {}, {counts.get(), vertices});
-  diagnostics.degenerate_faces = sums.degenerate_faces;
   const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(vertices);
-  const BoundCounts bound =
-      normalise_by_bound<TermCounts::counts>(out, sums.largest_term, counts.get(), undecided.get());
-  counts.reset();
+  const BoundedSums sums = sums_by_bound(mesh, bounds, weighting, scale, out, undecided.get());
+  diagnostics.degenerate_faces = sums.degenerate_faces;
+  const BoundCounts bound = sums.bound;
   if (report) report->undecided = bound.undecided;
   if (bound.undecided > vertices / undecided_share) {
     if (report) report->redone = true;

@@ -7,6 +7,7 @@
 // vertices, or the sums redone when too many were undecided.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -156,9 +157,9 @@ TEST(BoundedCancellation, CancelledIsolatedAndUnusedVerticesTakeTheExactDecision
   m.indices.insert(m.indices.end(), {o, o + 1, o + 2, o, o + 3, o + 1});
   for (Weighting w : all_weightings) {
     const Reports r = expect_same_as_with_lengths(m, w);
-    // The Topology path: sheet, degenerate face and the fin's hinge; the unused vertex has no
-    // corner. The counted sums: the degenerate face's vertices have no term either.
-    EXPECT_EQ(r.topology.undecided, 9u) << weighting_label(w);
+    // Sheet and the fin's hinge; the unused vertex has no corner, and the degenerate face's
+    // vertices have no term (on a triangle mesh both paths count terms, record_sums.hpp).
+    EXPECT_EQ(r.topology.undecided, 6u) << weighting_label(w);
     EXPECT_EQ(r.counted.undecided, 6u) << weighting_label(w);
     EXPECT_FALSE(r.topology.redone) << weighting_label(w);
     EXPECT_FALSE(r.counted.redone) << weighting_label(w);
@@ -203,6 +204,61 @@ TEST(BoundedCancellation, RenumberedCopyOfAShuffledMesh) {
     EXPECT_FALSE(report.redone);
   }
   EXPECT_EQ(expect_same_as_with_lengths(m, Weighting::Angle).topology.undecided, 0u);
+}
+
+TEST(BoundedCancellation, DegenerateFacesOfAParallelCallAreCountedOnce) {
+  // Large enough for several vertex ranges, whose tasks evaluate the faces they share each: a
+  // degenerate face is counted by the owner of its corner 0 only.
+  Mesh m = icosphere(7);
+  std::size_t made = 0;
+  for (std::size_t f = 0; f < m.face_count(); f += 997, ++made) m.indices[3 * f + 1] = m.indices[3 * f];
+  for (Weighting w : all_weightings) {
+    const Reports r = expect_same_as_with_lengths(m, w);
+    EXPECT_FALSE(r.counted.redone) << weighting_label(w);
+  }
+  std::vector<Vec3> out(m.positions.size());
+  EXPECT_EQ(vertex_normals(m.view(), out).degenerate_faces, made);
+}
+
+TEST(BoundedCancellation, AVertexWithMoreTermsThanTheBoundCoversIsDecidedExactly) {
+  // A flat fan of 2^20 + 2 triangles around vertex 0: more terms than the bound's summation
+  // argument covers (bounded_sums.hpp, max_bounded_corners), so the centre is left to the exact
+  // decision on both paths, and its normal is still +z.
+  const std::uint32_t rim = (std::uint32_t(1) << 20) + 2;
+  Mesh m;
+  m.positions.push_back({0, 0, 0});
+  for (std::uint32_t i = 0; i < rim; ++i) {
+    const double a = 2 * 3.14159265358979323846 * double(i) / double(rim);
+    m.positions.push_back({float(std::cos(a)), float(std::sin(a)), 0});
+  }
+  for (std::uint32_t i = 0; i < rim; ++i) m.indices.insert(m.indices.end(), {0, 1 + i, 1 + (i + 1) % rim});
+  const Reports r = expect_same_as_with_lengths(m, Weighting::Area);
+  EXPECT_EQ(r.counted.undecided, 1u);
+  EXPECT_EQ(r.topology.undecided, 1u);
+  const std::vector<Vec3> out = vertex_normals(m.view());
+  EXPECT_EQ(out[0], (Vec3{0, 0, 1}));
+}
+
+TEST(BoundedCancellation, TriangleSumsWithCountsTakeThePolygonWalk) {
+  // accumulate_vertex_sums on a triangle mesh without lengths (no caller asks for it since
+  // record_sums.hpp): the polygon walk's sums, bit for bit those with lengths, and the counts.
+  const Mesh m = icosphere(3);
+  const std::size_t n = m.positions.size();
+  const detail::BlockBounds bounds = detail::check_indices(m.view());
+  const float scale = detail::position_scale(m.positions);
+  std::vector<Vec3> with_lengths(n), counted(n);
+  std::vector<float> lengths(n);
+  std::vector<std::uint32_t> counts(n);
+  detail::accumulate_vertex_sums(m.view(), bounds, Weighting::Angle, scale, with_lengths, lengths);
+  detail::accumulate_vertex_sums(m.view(), bounds, Weighting::Angle, scale, counted, {}, counts);
+  EXPECT_EQ(first_difference(with_lengths, counted), n);
+  // An icosphere: the 12 vertices of the icosahedron have 5 faces, every other vertex 6.
+  std::size_t fives = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    EXPECT_TRUE(counts[v] == 5 || counts[v] == 6) << v;
+    fives += counts[v] == 5;
+  }
+  EXPECT_EQ(fives, 12u);
 }
 
 }  // namespace

@@ -1,0 +1,231 @@
+// Weighted vertex sums of a triangle mesh in 16-byte records (docs/normals.md, Sums in 16-byte
+// records).
+//
+// The scatter is bound by the core's loads and stores, not by memory (docs/benchmarks.md): with
+// 12-byte sums each corner costs three scalar load-add-stores, plus an integer increment for the
+// term counts of the cancellation test. Here each vertex's sum is one aligned record
+// (x, y, z, number of terms) that a corner updates with one 16-byte load, add and store, the
+// term count riding in the fourth lane as a float (exact to 2^24, above the bound's 2^20 limit).
+// The records are scratch for one vertex range, owned by the task that sums the range, which
+// then finishes it: bound, normalise, store. Each lane adds the same floats in the same face
+// order as the 12-byte scatter, so sums and normals are bitwise the same
+// (tests/core/bounded_cancellation_test.cpp).
+#include "record_sums.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#if defined(__SSE__)
+#include <immintrin.h>
+#endif
+
+#include "normalkit/huge_pages.hpp"
+#include "touching_faces.hpp"
+#include "triangle_batch.hpp"
+
+namespace nk::detail {
+namespace {
+
+using Lanes = float __attribute__((vector_size(16)));
+
+// Where one vertex range's sums go: records[v - first] for the vertices v in [first, end).
+struct RangeTarget {
+  Lanes* records;
+  std::uint32_t first, end;
+  bool owns(std::uint32_t v) const { return v >= first && v < end; }
+};
+
+// ---- Area weighting: the face vector itself, computed in the lanes --------------------------
+
+// Position v as lanes (x, y, z, *): one 16-byte load that also reads the next vertex's x, except
+// for the last vertex, which has no next.
+inline Lanes load_position(const Vec3* positions, std::uint32_t v, std::uint32_t last) {
+  Lanes p;
+  if (v != last) {
+    std::memcpy(&p, positions + v, sizeof p);
+  } else {
+    p = Lanes{positions[v].x, positions[v].y, positions[v].z, 0};
+  }
+  return p;
+}
+
+// cross(e1, e2) lane by lane, the operations of cross() in corner_terms.hpp (so the same
+// floats); lane 3 is unspecified.
+inline Lanes cross_lanes(Lanes e1, Lanes e2) {
+  const Lanes a = __builtin_shufflevector(e1, e1, 1, 2, 0, 3), b = __builtin_shufflevector(e2, e2, 2, 0, 1, 3);
+  const Lanes c = __builtin_shufflevector(e1, e1, 2, 0, 1, 3), d = __builtin_shufflevector(e2, e2, 1, 2, 0, 3);
+  return a * b - c * d;
+}
+
+// Whether lane 0, 1 or 2 of squares (the squared components of a face vector) is positive: the
+// degenerate test of triangle_terms, !(|N|^2 > 0), without the horizontal sum -- a sum of
+// nonnegative floats is positive exactly when one of them is, in any order.
+inline bool any_positive_xyz(Lanes squares) {
+#if defined(__SSE__)
+  return (_mm_movemask_ps(_mm_cmpgt_ps(squares, _mm_setzero_ps())) & 0b111) != 0;
+#else
+  return squares[0] > 0 || squares[1] > 0 || squares[2] > 0;
+#endif
+}
+
+// The area terms of the faces [face_begin, face_end) of one block with a corner in the range
+// (all of them when `inside`) added into its records; squares_max keeps the largest squared
+// component of any term, lane by lane. Guarded: the block uses the last vertex, whose position
+// cannot be read with 16 bytes.
+template <bool Guarded>
+void add_area_block(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, bool inside, float scale,
+                    const RangeTarget& target, Lanes& squares_max, std::size_t& degenerate) {
+  const Vec3* positions = mesh.positions.data();
+  const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
+  auto position = [&](std::uint32_t v) {
+    if constexpr (Guarded) return load_position(positions, v, last);
+    Lanes p;
+    std::memcpy(&p, positions + v, sizeof p);
+    return p;
+  };
+  const Lanes one_term{0, 0, 0, 1};
+  Lanes largest = squares_max;  // a local copy stays in registers: stores to records cannot alias it
+  const RangeTarget t = target;
+  for_touching_faces(mesh.indices.data(), face_begin, face_end, inside, t.first, t.end, [&](const std::uint32_t* v) {
+    const Lanes p0 = position(v[0]);
+    const Lanes normal = cross_lanes((position(v[1]) - p0) * scale, (position(v[2]) - p0) * scale);
+    const Lanes squares = normal * normal;
+    if (!any_positive_xyz(squares)) {
+      if (t.owns(v[0])) ++degenerate;  // counted once, by the owner of corner 0
+      return;
+    }
+    largest = squares > largest ? squares : largest;
+    const Lanes term = __builtin_shufflevector(normal, one_term, 0, 1, 2, 7);
+    for (int k = 0; k < 3; ++k)
+      if (inside || t.owns(v[k])) t.records[v[k] - t.first] += term;
+  });
+  squares_max = largest;
+}
+
+// An upper bound of every area term's length |N| = sqrt(fl(Nx^2 + Ny^2 + Nz^2)) as
+// triangle_terms computes it, from the lane-wise largest squares M: |N|^2 <= M0 + M1 + M2, and
+// the factor 1.001 covers the roundings of both sums and of the square roots (each below 2^-22
+// relative).
+inline float longest_area_term(Lanes squares_max) {
+  return 1.001f * std::sqrt(squares_max[0] + squares_max[1] + squares_max[2]);
+}
+
+// ---- Every other weighting: the terms of 64 faces at a time from TriangleBatch --------------
+
+// The terms of the faces of one block with a corner in the range, as add_area_block; largest
+// keeps the longest term (direction length times weight, as the exact length sums add them).
+template <Weighting W>
+void add_batched_block(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, bool inside, bool guarded,
+                       float scale, const RangeTarget& target, TriangleBatch& batch, float& largest_term,
+                       std::size_t& degenerate) {
+  const std::uint32_t* indices = mesh.indices.data();
+  const RangeTarget t = target;
+  float largest = largest_term;
+  for (std::size_t f0 = face_begin; f0 < face_end; f0 += TriangleBatch::capacity) {
+    const std::size_t count = std::min(TriangleBatch::capacity, face_end - f0);
+    if (!inside && !group_touches(indices, f0, f0 + count, t.first, t.end)) continue;
+    if (guarded)
+      batch.load(mesh.positions.data(), indices + 3 * f0, count);
+    else
+      batch.load_wide(mesh.positions.data(), indices + 3 * f0, count);
+    batch.compute<W>(count, scale);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::uint32_t* v = indices + 3 * (f0 + i);
+      if (!inside && !touches(v, t.first, t.end)) continue;
+      if (!(batch.length[i] > 0)) {
+        if (t.owns(v[0])) ++degenerate;
+        continue;
+      }
+      const Lanes direction{batch.dx[i], batch.dy[i], batch.dz[i], 1};
+      for (int k = 0; k < 3; ++k) {
+        if (!inside && !t.owns(v[k])) continue;
+        const float w = batch.weight(i, k);
+        t.records[v[k] - t.first] += direction * Lanes{w, w, w, 1};
+        largest = std::max(largest, batch.length[i] * w);
+      }
+    }
+  }
+  largest_term = largest;
+}
+
+// ---- One vertex range -----------------------------------------------------------------------
+
+struct RangeResult {
+  std::size_t degenerate = 0;
+  BoundCounts bound;
+};
+
+// out and undecided for the range from its records, with the bound's limit = bound_factor * L.
+// Branch-free on plain floats and restrict pointers, as normalise_by_bound, so that it
+// vectorises (scalar, this loop took a quarter of the call on one thread). The records are read
+// as their floats, which GCC's and Clang's vector types may alias.
+BoundCounts finish_range(const RangeTarget& target, float limit, Vec3* out, std::uint8_t* undecided) {
+  const float* __restrict record = reinterpret_cast<const float*>(target.records);
+  float* __restrict normal = &out[target.first].x;
+  std::uint8_t* __restrict open = undecided + target.first;
+  const std::size_t count = target.end - target.first;
+  std::uint32_t empty = 0, open_count = 0;
+  for (std::size_t n = 0; n < count; ++n) {
+    const float x = record[4 * n], y = record[4 * n + 1], z = record[4 * n + 2];
+    const BoundStep step = bound_step(x, y, z, std::uint32_t(record[4 * n + 3]), limit);
+    normal[3 * n] = x * step.factor;
+    normal[3 * n + 1] = y * step.factor;
+    normal[3 * n + 2] = z * step.factor;
+    open[n] = std::uint8_t(step.open);
+    empty += step.none;
+    open_count += step.open;
+  }
+  return {empty, open_count};
+}
+
+// Sums the terms of the corners in the range into its records (zeroed here), then finishes it.
+template <Weighting W>
+RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float scale, const RangeTarget& target,
+                      Vec3* out, std::uint8_t* undecided) {
+  RangeResult result;
+  std::fill(target.records, target.records + (target.end - target.first), Lanes{});
+  const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
+  const std::size_t faces = mesh.face_count();
+  const bool owns_all = target.first == 0 && target.end == mesh.vertex_count();
+  Lanes squares_max{};
+  float largest = 0;
+  TriangleBatch batch;
+  for (std::size_t b = 0; b < bounds.block_count(); ++b) {
+    if (!block_touches(bounds, b, target.first, target.end)) continue;
+    const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
+    const bool inside = owns_all || (target.owns(bounds.min_vertex[b]) && target.owns(bounds.max_vertex[b]));
+    if constexpr (W != Weighting::Area)
+      add_batched_block<W>(mesh, face_begin, face_end, inside, bounds.max_vertex[b] == last, scale, target, batch,
+                           largest, result.degenerate);
+    else if (bounds.max_vertex[b] == last)
+      add_area_block<true>(mesh, face_begin, face_end, inside, scale, target, squares_max, result.degenerate);
+    else
+      add_area_block<false>(mesh, face_begin, face_end, inside, scale, target, squares_max, result.degenerate);
+  }
+  if constexpr (W == Weighting::Area) largest = longest_area_term(squares_max);
+  result.bound = finish_range(target, bound_factor * largest, out, undecided);
+  return result;
+}
+
+}  // namespace
+
+BoundedSums record_sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                 std::span<Vec3> out, std::uint8_t* undecided) {
+  BoundedSums sums;
+  std::mutex mutex;
+  for_vertex_ranges(mesh.vertex_count(), mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
+    if (first == end) return;
+    const LargeBuffer<Lanes> records = make_large_buffer<Lanes>(end - first);
+    const RangeTarget target{records.get(), first, end};
+    const RangeResult r = dispatch(
+        weighting, [&]<Weighting W>() { return sum_range<W>(mesh, bounds, scale, target, out.data(), undecided); });
+    std::lock_guard lock(mutex);
+    sums.degenerate_faces += r.degenerate;
+    sums.bound.empty += r.bound.empty;
+    sums.bound.undecided += r.bound.undecided;
+  });
+  return sums;
+}
+
+}  // namespace nk::detail

@@ -1,0 +1,34 @@
+// Internal to src/core: the weighted vertex sums of a triangle mesh in 16-byte records, with the
+// cancellation bound applied as each vertex range is finished (docs/normals.md, Sums in 16-byte
+// records).
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "bounded_sums.hpp"
+#include "mesh_scan.hpp"
+
+namespace nk::detail {
+
+struct BoundedSums {
+  std::size_t degenerate_faces = 0;
+  BoundCounts bound;
+};
+
+// What accumulate_vertex_sums (counting terms) followed by normalise_by_bound<TermCounts::counts>
+// leaves, bit for bit: out[v] the unit normal where the bound decides, v's sum where it does not
+// (flagged in undecided[v]), zero where v has no term. Each vertex range is bounded by the
+// longest term its own task evaluated (at least every term of its vertices), so fewer vertices
+// may be left undecided than with the mesh's longest. `mesh` is a valid triangle mesh; out and
+// undecided have a slot per vertex.
+BoundedSums record_sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                 std::span<Vec3> out, std::uint8_t* undecided);
+
+// The same for any valid mesh (vertex_normals.cpp): record_sums_by_bound on a triangle mesh,
+// else the 12-byte scatter with each vertex's terms counted or, given a Topology's
+// corner_offsets, with k its corner count, then normalise_by_bound.
+BoundedSums sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                          std::span<Vec3> out, std::uint8_t* undecided, const std::uint32_t* corner_offsets = nullptr);
+
+}  // namespace nk::detail

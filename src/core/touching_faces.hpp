@@ -1,0 +1,47 @@
+// Internal to src/core: walking the faces of a block that reach into a task's vertex range
+// (the scatters of vertex_normals.cpp and record_sums.cpp).
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+
+namespace nk::detail {
+
+// True when a corner of triangle v lies in [first, end).
+inline bool touches(const std::uint32_t* v, std::uint32_t first, std::uint32_t end) {
+  return (v[0] >= first && v[0] < end) || (v[1] >= first && v[1] < end) || (v[2] >= first && v[2] < end);
+}
+
+// True when a corner of faces [g, g_end) lies in [first, end). A task rescans every block that
+// reaches into its vertex range, and on a mesh in first-use order most of such a block's faces
+// are another range's, with a few that reach back to old vertices (on the 5.2 M sphere with 8
+// ranges, 1.75 block visits per block). One unsigned compare per index, which the compiler
+// vectorises, lets the loops below skip those faces a group at a time instead of testing each,
+// and the batched weightings no longer evaluate them at all (docs/benchmarks.md).
+inline bool group_touches(const std::uint32_t* indices, std::size_t g, std::size_t g_end, std::uint32_t first,
+                          std::uint32_t end) {
+  const std::uint32_t span = end - first;
+  std::uint32_t any = 0;
+  for (std::size_t c = 3 * g; c < 3 * g_end; ++c) any |= std::uint32_t(indices[c] - first < span);
+  return any != 0;
+}
+
+// Calls visit(v), v the face's three indices, for each face of [face_begin, face_end) with a
+// corner in [first, end) (every face when `inside`), in face order: 16 faces at a time through
+// group_touches, then face by face.
+template <typename Visit>
+inline void for_touching_faces(const std::uint32_t* indices, std::size_t face_begin, std::size_t face_end, bool inside,
+                               std::uint32_t first, std::uint32_t end, const Visit& visit) {
+  constexpr std::size_t group = 16;
+  for (std::size_t g = face_begin; g < face_end; g += group) {
+    const std::size_t g_end = std::min(face_end, g + group);
+    if (!inside && !group_touches(indices, g, g_end, first, end)) continue;
+    for (std::size_t f = g; f < g_end; ++f) {
+      const std::uint32_t* v = indices + 3 * f;
+      if (inside || touches(v, first, end)) visit(v);
+    }
+  }
+}
+
+}  // namespace nk::detail

@@ -38,8 +38,9 @@
 //                           second starting half a mesh later (offset:1): how much running both
 //                           vCPUs slows each (the time is per thread)
 //
-// docs/benchmarks.md uses these to say why the area-weighted target of the performance issue is
-// out of reach for a scatter: the first line alone is slower than the target.
+// docs/benchmarks.md uses these to say what bounds the area-weighted target of the performance
+// issue: with 12-byte sums even the first line was slower than the target; the 16-byte records
+// of scatter/cross/float4, which the library now uses, are faster than that line.
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_invoke.h>

@@ -19,6 +19,8 @@ struct SumResult {
 // magnitudes[v] = sum of their lengths, each in ascending face order (so the result does not
 // depend on the thread count). Without magnitudes only their largest is kept, and, when `counts`
 // is not empty, counts[v] = how many terms v has (corners of non-degenerate faces). `mesh` is valid.
+// Triangle meshes have a scatter of their own only for the sums with magnitudes (their bounded
+// sums are record_sums.hpp's); without, they take the polygon walk, with the same bits.
 SumResult accumulate_vertex_sums(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
                                  std::span<Vec3> sums, std::span<float> magnitudes,
                                  std::span<std::uint32_t> counts = {});

@@ -5,10 +5,12 @@
 // owns. Every vertex therefore sums its terms in ascending face order whatever the partition,
 // so 1, 2 and N threads give bitwise-identical results, with no atomics and no per-thread
 // copies of the output. A face whose corners fall in two ranges is evaluated by both tasks.
-// Triangle terms are evaluated 64 faces at a time in SIMD (triangle_batch.hpp) for the
-// weightings where that pays, one face at a time for Area and Uniform. For the cancellation
-// test each vertex's terms are counted, not their lengths summed (bounded_sums.hpp,
-// normals_with_counts below).
+// For the cancellation test each vertex's terms are counted, not their lengths summed
+// (bounded_sums.hpp, normals_with_counts below): on a triangle mesh by the 16-byte record sums of
+// record_sums.cpp, on a polygon mesh by the scatter here. The scatter here also makes the sums
+// with lengths (the reference, and the rare redo), triangle terms 64 faces at a time in SIMD
+// (triangle_batch.hpp) for the weightings where that pays, one face at a time for Area and
+// Uniform.
 #include <cmath>
 #include <mutex>
 #include <string>

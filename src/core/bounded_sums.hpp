@@ -57,6 +57,18 @@ inline BoundStep bound_step(float x, float y, float z, std::uint32_t count, floa
   return {decided ? 1.0f / sum_length : kept, none, std::uint32_t(!decided & !none)};
 }
 
+// bound_step, with the sum scaled by its factor into normal[0..2] and the open flag into *open:
+// the body of the bound's loops (normalise_by_bound, record_sums.cpp's finish_range).
+inline BoundStep store_bounded(float x, float y, float z, std::uint32_t count, float limit, float* normal,
+                               std::uint8_t* open) {
+  const BoundStep step = bound_step(x, y, z, count, limit);
+  normal[0] = x * step.factor;
+  normal[1] = y * step.factor;
+  normal[2] = z * step.factor;
+  *open = std::uint8_t(step.open);
+  return step;
+}
+
 // How normalise_by_bound reads k: terms[n], or terms[n + 1] - terms[n] from a Topology's offsets.
 enum class TermCounts { counts, offsets };
 
@@ -79,11 +91,7 @@ BoundCounts normalise_by_bound(std::span<Vec3> sums, float largest, const std::u
         for (std::size_t n = range.begin(); n < end; ++n) {
           const std::uint32_t count = C == TermCounts::counts ? k[n] : k[n + 1] - k[n];
           const float x = sum[3 * n], y = sum[3 * n + 1], z = sum[3 * n + 2];
-          const BoundStep step = bound_step(x, y, z, count, limit);
-          sum[3 * n] = x * step.factor;
-          sum[3 * n + 1] = y * step.factor;
-          sum[3 * n + 2] = z * step.factor;
-          open[n] = std::uint8_t(step.open);
+          const BoundStep step = store_bounded(x, y, z, count, limit, sum + 3 * n, open + n);
           empty += step.none;
           undecided_here += step.open;
         }

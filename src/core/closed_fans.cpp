@@ -20,6 +20,7 @@
 
 #include "corner_terms.hpp"
 #include "fan_terms.hpp"
+#include "lanes.hpp"
 #include "mesh_scan.hpp"
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/topology.hpp"
@@ -107,28 +108,17 @@ struct alignas(64) CornerBatch {
   // corners' u written to out as nine 16-byte stores: 39 stores for the four faces instead of
   // 120 scalar ones, which made the pass store-bound.
   void load_four(const Vec3* positions, const Vec3* axis, const std::uint32_t* indices, std::size_t i, Vec3* out) {
-    using Lanes = float __attribute__((vector_size(16)));
     Lanes p[3][4], u[3][4];
     for (std::size_t j = 0; j < 4; ++j)
       for (std::size_t k = 0; k < 3; ++k) {
         const std::uint32_t v = indices[3 * (i + j) + k];
         index[k][i + j] = v;
-        std::memcpy(&p[k][j], positions + v, sizeof(Lanes));
-        std::memcpy(&u[k][j], axis + v, sizeof(Lanes));
+        p[k][j] = load_lanes(positions, v);
+        u[k][j] = load_lanes(axis, v);
       }
-    // Lanes 0-2 of four records a, b, c, d as their x, y and z side by side.
-    auto transpose = [](const Lanes* r, float* xs, float* ys, float* zs) {
-      const Lanes ab = __builtin_shufflevector(r[0], r[1], 0, 4, 1, 5),
-                  cd = __builtin_shufflevector(r[2], r[3], 0, 4, 1, 5);
-      const Lanes ab_z = __builtin_shufflevector(r[0], r[1], 2, 6, 3, 7);
-      const Lanes cd_z = __builtin_shufflevector(r[2], r[3], 2, 6, 3, 7);
-      const Lanes x4 = __builtin_shufflevector(ab, cd, 0, 1, 4, 5), y4 = __builtin_shufflevector(ab, cd, 2, 3, 6, 7);
-      const Lanes z4 = __builtin_shufflevector(ab_z, cd_z, 0, 1, 4, 5);
-      std::memcpy(xs, &x4, sizeof x4), std::memcpy(ys, &y4, sizeof y4), std::memcpy(zs, &z4, sizeof z4);
-    };
     for (std::size_t k = 0; k < 3; ++k) {
-      transpose(p[k], &x[k][i], &y[k][i], &z[k][i]);
-      transpose(u[k], &ux[k][i], &uy[k][i], &uz[k][i]);
+      store_transposed(p[k], &x[k][i], &y[k][i], &z[k][i]);
+      store_transposed(u[k], &ux[k][i], &uy[k][i], &uz[k][i]);
     }
     // The corners in out's order, 3 j + k, packed: every four corners' x, y, z fill three lanes.
     float* const packed = &out[3 * i].x;

@@ -14,20 +14,18 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <mutex>
 #if defined(__SSE__)
 #include <immintrin.h>
 #endif
 
+#include "lanes.hpp"
 #include "normalkit/huge_pages.hpp"
 #include "touching_faces.hpp"
 #include "triangle_batch.hpp"
 
 namespace nk::detail {
 namespace {
-
-using Lanes = float __attribute__((vector_size(16)));
 
 // Where one vertex range's sums go: records[v - first] for the vertices v in [first, end).
 struct RangeTarget {
@@ -41,13 +39,7 @@ struct RangeTarget {
 // Position v as lanes (x, y, z, *): one 16-byte load that also reads the next vertex's x, except
 // for the last vertex, which has no next.
 inline Lanes load_position(const Vec3* positions, std::uint32_t v, std::uint32_t last) {
-  Lanes p;
-  if (v != last) {
-    std::memcpy(&p, positions + v, sizeof p);
-  } else {
-    p = Lanes{positions[v].x, positions[v].y, positions[v].z, 0};
-  }
-  return p;
+  return v != last ? load_lanes(positions, v) : Lanes{positions[v].x, positions[v].y, positions[v].z, 0};
 }
 
 // cross(e1, e2) lane by lane, the operations of cross() in corner_terms.hpp (so the same
@@ -80,9 +72,7 @@ void add_area_block(const MeshView& mesh, std::size_t face_begin, std::size_t fa
   const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
   auto position = [&](std::uint32_t v) {
     if constexpr (Guarded) return load_position(positions, v, last);
-    Lanes p;
-    std::memcpy(&p, positions + v, sizeof p);
-    return p;
+    return load_lanes(positions, v);
   };
   const Lanes one_term{0, 0, 0, 1};
   Lanes largest = squares_max;  // a local copy stays in registers: stores to records cannot alias it
@@ -168,11 +158,7 @@ BoundCounts finish_range(const RangeTarget& target, float limit, Vec3* out, std:
   std::uint32_t empty = 0, open_count = 0;
   for (std::size_t n = 0; n < count; ++n) {
     const float x = record[4 * n], y = record[4 * n + 1], z = record[4 * n + 2];
-    const BoundStep step = bound_step(x, y, z, std::uint32_t(record[4 * n + 3]), limit);
-    normal[3 * n] = x * step.factor;
-    normal[3 * n + 1] = y * step.factor;
-    normal[3 * n + 2] = z * step.factor;
-    open[n] = std::uint8_t(step.open);
+    const BoundStep step = store_bounded(x, y, z, std::uint32_t(record[4 * n + 3]), limit, normal + 3 * n, open + n);
     empty += step.none;
     open_count += step.open;
   }

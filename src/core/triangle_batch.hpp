@@ -13,9 +13,9 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
 
 #include "corner_terms.hpp"
+#include "lanes.hpp"
 
 namespace nk::detail {
 
@@ -55,29 +55,17 @@ struct alignas(64) TriangleBatch {
   // the arrays at a time -- 12 loads and 18 shuffles per four triangles instead of 36 scalar
   // loads and stores.
   void load_wide(const Vec3* positions, const std::uint32_t* indices, std::size_t count) {
-    using Lanes = float __attribute__((vector_size(16)));
-    auto at = [&](std::size_t c) {
-      Lanes p;
-      std::memcpy(&p, positions + indices[c], sizeof p);
-      return p;
-    };
     float* const xs[3] = {x0, x1, x2};
     float* const ys[3] = {y0, y1, y2};
     float* const zs[3] = {z0, z1, z2};
     std::size_t i = 0;
-    for (; i + 4 <= count; i += 4) {
+    for (; i + 4 <= count; i += 4)
       for (int k = 0; k < 3; ++k) {
-        const Lanes a = at(3 * i + k), b = at(3 * i + 3 + k), c = at(3 * i + 6 + k), d = at(3 * i + 9 + k);
-        const Lanes ab01 = __builtin_shufflevector(a, b, 0, 4, 1, 5), cd01 = __builtin_shufflevector(c, d, 0, 4, 1, 5);
-        const Lanes ab2 = __builtin_shufflevector(a, b, 2, 6, 3, 7), cd2 = __builtin_shufflevector(c, d, 2, 6, 3, 7);
-        const Lanes x = __builtin_shufflevector(ab01, cd01, 0, 1, 4, 5);
-        const Lanes y = __builtin_shufflevector(ab01, cd01, 2, 3, 6, 7);
-        const Lanes z = __builtin_shufflevector(ab2, cd2, 0, 1, 4, 5);
-        std::memcpy(xs[k] + i, &x, sizeof x);
-        std::memcpy(ys[k] + i, &y, sizeof y);
-        std::memcpy(zs[k] + i, &z, sizeof z);
+        const Lanes corners[4] = {
+            load_lanes(positions, indices[3 * i + k]), load_lanes(positions, indices[3 * i + 3 + k]),
+            load_lanes(positions, indices[3 * i + 6 + k]), load_lanes(positions, indices[3 * i + 9 + k])};
+        store_transposed(corners, xs[k] + i, ys[k] + i, zs[k] + i);
       }
-    }
     if (i < count) load_from(positions, indices, i, count);
   }
 

@@ -24,6 +24,9 @@
 //   scatter/cross/float4    each vertex's sum a 16-byte aligned record (x, y, z, term count),
 //                           one aligned load, add and store per corner (AVX-512F and VL builds
 //                           only, like masked16): what src/core/record_sums.cpp does
+//   scatter/cross/float4/streams:N  the same with the faces cut into N interleaved parts, each
+//                           into records of its own, as scatter/cross/streams:N: whether the
+//                           records' load-add-store chains on shared vertices hold the loop up
 //   scatter/cross/strips    the faces as triangle strips (meshopt_stripify on the given face
 //                           order), each vertex's terms from consecutive triangles of a strip
 //                           added up in registers and stored once: fewer loads and stores per
@@ -260,34 +263,41 @@ void scatter_cross_masked16(benchmark::State& state) {
 // aligned load, add and store per corner, no overlapping records; positions read by plain
 // 16-byte loads (x, y, z and the next vertex's x, from a copy with one padding entry), what
 // src/core/record_sums.cpp does.
+template <int N>
 void scatter_cross_float4(benchmark::State& state) {
   const nk::Mesh& mesh = sphere();
   struct alignas(16) Record {
     float lanes[4];
   };
-  std::vector<Record> records(mesh.vertex_count());
-  auto* sums = reinterpret_cast<__m128*>(records.data());
+  std::vector<std::vector<Record>> records(N, std::vector<Record>(mesh.vertex_count()));
   std::vector<nk::Vec3> padded = mesh.positions;
   padded.push_back({});
   const float* p = &padded[0].x;
   const std::uint32_t* indices = mesh.indices.data();
   const __m128 one = _mm_setr_ps(0, 0, 0, 1);
   const __m128 keep = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, 0));
+  auto add_face = [&](std::size_t f, __m128* s) {
+    const std::uint32_t* v = indices + 3 * f;
+    const __m128 a = _mm_loadu_ps(p + 3 * v[0]);
+    const __m128 e1 = _mm_sub_ps(_mm_loadu_ps(p + 3 * v[1]), a);
+    const __m128 e2 = _mm_sub_ps(_mm_loadu_ps(p + 3 * v[2]), a);
+    const __m128 e1_yzx = _mm_shuffle_ps(e1, e1, _MM_SHUFFLE(3, 0, 2, 1));
+    const __m128 e2_yzx = _mm_shuffle_ps(e2, e2, _MM_SHUFFLE(3, 0, 2, 1));
+    const __m128 t = _mm_sub_ps(_mm_mul_ps(e1, e2_yzx), _mm_mul_ps(e1_yzx, e2));
+    const __m128 n = _mm_add_ps(_mm_and_ps(keep, _mm_shuffle_ps(t, t, _MM_SHUFFLE(3, 0, 2, 1))), one);
+    for (int k = 0; k < 3; ++k) s[v[k]] = _mm_add_ps(s[v[k]], n);
+  };
+  const std::size_t part = mesh.face_count() / N;
   for (auto _ : state) {
-    std::fill(records.begin(), records.end(), Record{});
-    __m128* s = sums;
-    for (std::size_t f = 0; f < mesh.face_count(); ++f) {
-      const std::uint32_t* v = indices + 3 * f;
-      const __m128 a = _mm_loadu_ps(p + 3 * v[0]);
-      const __m128 e1 = _mm_sub_ps(_mm_loadu_ps(p + 3 * v[1]), a);
-      const __m128 e2 = _mm_sub_ps(_mm_loadu_ps(p + 3 * v[2]), a);
-      const __m128 e1_yzx = _mm_shuffle_ps(e1, e1, _MM_SHUFFLE(3, 0, 2, 1));
-      const __m128 e2_yzx = _mm_shuffle_ps(e2, e2, _MM_SHUFFLE(3, 0, 2, 1));
-      const __m128 t = _mm_sub_ps(_mm_mul_ps(e1, e2_yzx), _mm_mul_ps(e1_yzx, e2));
-      const __m128 n = _mm_add_ps(_mm_and_ps(keep, _mm_shuffle_ps(t, t, _MM_SHUFFLE(3, 0, 2, 1))), one);
-      for (int k = 0; k < 3; ++k) s[v[k]] = _mm_add_ps(s[v[k]], n);
+    __m128* sums[N];
+    for (int k = 0; k < N; ++k) {
+      std::fill(records[k].begin(), records[k].end(), Record{});
+      sums[k] = reinterpret_cast<__m128*>(records[k].data());
     }
-    benchmark::DoNotOptimize(records.data());
+    for (std::size_t f = 0; f < part; ++f)
+      for (int k = 0; k < N; ++k) add_face(f + k * part, sums[k]);
+    for (std::size_t f = N * part; f < mesh.face_count(); ++f) add_face(f, sums[0]);
+    for (auto& r : records) benchmark::DoNotOptimize(r.data());
     benchmark::ClobberMemory();
   }
   set_rate(state);
@@ -397,7 +407,9 @@ BENCHMARK(scatter_cross_strips<false>)->Name("scatter/cross/strips")->Unit(bench
 BENCHMARK(scatter_cross_strips<true>)->Name("scatter/cross/strips-optimised")->Unit(benchmark::kMillisecond);
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 BENCHMARK(scatter_cross_masked16)->Name("scatter/cross/masked16")->Unit(benchmark::kMillisecond);
-BENCHMARK(scatter_cross_float4)->Name("scatter/cross/float4")->Unit(benchmark::kMillisecond);
+BENCHMARK(scatter_cross_float4<1>)->Name("scatter/cross/float4")->Unit(benchmark::kMillisecond);
+BENCHMARK(scatter_cross_float4<2>)->Name("scatter/cross/float4/streams:2")->Unit(benchmark::kMillisecond);
+BENCHMARK(scatter_cross_float4<4>)->Name("scatter/cross/float4/streams:4")->Unit(benchmark::kMillisecond);
 #endif
 BENCHMARK(scatter_cross_twice)
     ->Name("scatter/cross/twice")

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <mutex>
 #if defined(__SSE__)
 #include <immintrin.h>
@@ -146,23 +147,66 @@ struct RangeResult {
   BoundCounts bound;
 };
 
-// out and undecided for the range from its records, with the bound's limit = bound_factor * L.
-// Branch-free on plain floats and restrict pointers, as normalise_by_bound, so that it
-// vectorises (scalar, this loop took a quarter of the call on one thread). The records are read
-// as their floats, which GCC's and Clang's vector types may alias.
+// The bound of bound_step on four records at once, in the lanes: r[0..3] transposed to x, y, z
+// and k, the factors computed lane-wise with the same operations (so the same floats: vector
+// square root and division round as the scalar ones do, and k is an exact integer in its float),
+// the four scaled sums transposed back and stored as four Vec3s (three 16-byte stores), the four
+// open flags as one 4-byte store. Left to the auto-vectoriser, the same loop became 64-record
+// AVX-512 blocks that spilled most of their registers and took a fifth of the call on one thread.
+#if defined(__SSE2__)
+inline BoundCounts finish_four(const Lanes* r, float limit, float* normal, std::uint8_t* open) {
+  using Mask = std::int32_t __attribute__((vector_size(16)));
+  const Lanes ab = __builtin_shufflevector(r[0], r[1], 0, 4, 1, 5),
+              cd = __builtin_shufflevector(r[2], r[3], 0, 4, 1, 5);
+  const Lanes ab_zk = __builtin_shufflevector(r[0], r[1], 2, 6, 3, 7);
+  const Lanes cd_zk = __builtin_shufflevector(r[2], r[3], 2, 6, 3, 7);
+  const Lanes x = __builtin_shufflevector(ab, cd, 0, 1, 4, 5), y = __builtin_shufflevector(ab, cd, 2, 3, 6, 7);
+  const Lanes z = __builtin_shufflevector(ab_zk, cd_zk, 0, 1, 4, 5);
+  const Lanes k = __builtin_shufflevector(ab_zk, cd_zk, 2, 3, 6, 7);
+  const Lanes sum_length = _mm_sqrt_ps(x * x + y * y + z * z);
+  const Lanes most = Lanes{} + float(max_bounded_corners), limits = Lanes{} + limit;
+  const Mask none = k == Lanes{};
+  const Mask decided = (k <= most) & (sum_length > limits * k);
+  const Mask open_mask = ~decided & ~none;
+  const Mask inverse = reinterpret_cast<Mask>(1.0f / sum_length), unit = reinterpret_cast<Mask>(Lanes{} + 1.0f);
+  const Lanes factor = reinterpret_cast<Lanes>((decided & inverse) | (open_mask & unit));
+  const Lanes nx = x * factor, ny = y * factor, nz = z * factor;
+  const Lanes xy_low = __builtin_shufflevector(nx, ny, 0, 4, 1, 5),
+              xy_high = __builtin_shufflevector(nx, ny, 2, 6, 3, 7);
+  const Lanes out0 = __builtin_shufflevector(xy_low, nz, 0, 1, 4, 2);
+  const Lanes y1z1 = __builtin_shufflevector(xy_low, nz, 3, 5, 3, 5);
+  const Lanes out1 = __builtin_shufflevector(y1z1, xy_high, 0, 1, 4, 5);
+  const Lanes out2 = __builtin_shufflevector(nz, xy_high, 2, 6, 7, 3);
+  std::memcpy(normal, &out0, 16), std::memcpy(normal + 4, &out1, 16), std::memcpy(normal + 8, &out2, 16);
+  const __m128i flags = _mm_packus_epi16(_mm_packs_epi32(__m128i(open_mask & 1), __m128i{}), __m128i{});
+  const auto flag_bytes = std::uint32_t(_mm_cvtsi128_si32(flags));
+  std::memcpy(open, &flag_bytes, 4);
+  return {std::size_t(__builtin_popcount(_mm_movemask_ps(Lanes(none)))),
+          std::size_t(__builtin_popcount(_mm_movemask_ps(Lanes(open_mask))))};
+}
+#endif
+
+// out and undecided for the range from its records, with the bound's limit = bound_factor * L:
+// four records at a time, the rest (and every record without SSE2) through store_bounded.
 BoundCounts finish_range(const RangeTarget& target, float limit, Vec3* out, std::uint8_t* undecided) {
-  const float* __restrict record = reinterpret_cast<const float*>(target.records);
-  float* __restrict normal = &out[target.first].x;
-  std::uint8_t* __restrict open = undecided + target.first;
+  const Lanes* records = target.records;
   const std::size_t count = target.end - target.first;
-  std::uint32_t empty = 0, open_count = 0;
-  for (std::size_t n = 0; n < count; ++n) {
-    const float x = record[4 * n], y = record[4 * n + 1], z = record[4 * n + 2];
-    const BoundStep step = store_bounded(x, y, z, std::uint32_t(record[4 * n + 3]), limit, normal + 3 * n, open + n);
-    empty += step.none;
-    open_count += step.open;
+  float* normal = &out[target.first].x;
+  std::uint8_t* open = undecided + target.first;
+  BoundCounts counts;
+  std::size_t n = 0;
+#if defined(__SSE2__)
+  for (; n + 4 <= count; n += 4) {
+    const BoundCounts four = finish_four(records + n, limit, normal + 3 * n, open + n);
+    counts.empty += four.empty, counts.undecided += four.undecided;
   }
-  return {empty, open_count};
+#endif
+  for (; n < count; ++n) {
+    const Lanes r = records[n];
+    const BoundStep step = store_bounded(r[0], r[1], r[2], std::uint32_t(r[3]), limit, normal + 3 * n, open + n);
+    counts.empty += step.none, counts.undecided += step.open;
+  }
+  return counts;
 }
 
 // Sums the terms of the corners in the range into its records (zeroed here), then finishes it.

@@ -142,11 +142,14 @@ TEST(BoundedCancellation, TinyFacesBesideLargeOnesAreSummedExactlyOrRedone) {
 TEST(BoundedCancellation, CancelledIsolatedAndUnusedVerticesTakeTheExactDecision) {
   Mesh m = icosphere(3);
   const std::uint32_t base = std::uint32_t(m.positions.size());
+  ASSERT_EQ(base % 4, 2u);
   // A two-sided square sheet: both windings of the same two triangles, so every sum cancels.
   m.positions.insert(m.positions.end(), {{3, 0, 0}, {4, 0, 0}, {4, 1, 0}, {3, 1, 0}});
   m.indices.insert(m.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
   m.indices.insert(m.indices.end(), {base, base + 2, base + 1, base, base + 3, base + 2});
-  // A zero-area triangle with its own three vertices (isolated), and one unused vertex.
+  // A zero-area triangle with its own three vertices (isolated), and one unused vertex. With the
+  // sheet's, these vertices (642-649) fill each of the four lanes of record_sums.cpp's
+  // four-record finish twice, once undecided and once without terms.
   m.positions.insert(m.positions.end(), {{5, 0, 0}, {6, 0, 0}, {7, 0, 0}, {9, 9, 9}});
   m.indices.insert(m.indices.end(), {base + 4, base + 5, base + 6});
   // A fin folded to 1.5e-4 rad short of flat back onto itself: at its hinge |sum| is 0.75e-4 of

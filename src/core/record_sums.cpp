@@ -63,11 +63,12 @@ inline bool any_positive_xyz(Lanes squares) {
 }
 
 // The area terms of the faces [face_begin, face_end) of one block with a corner in the range
-// (all of them when `inside`) added into its records; squares_max keeps the largest squared
-// component of any term, lane by lane. Guarded: the block uses the last vertex, whose position
-// cannot be read with 16 bytes.
-template <bool Guarded>
-void add_area_block(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, bool inside, float scale,
+// added into its records; squares_max keeps the largest squared component of any term, lane by
+// lane. Inside: every vertex of the block is the range's, so no face or corner is tested (a
+// template parameter, so that the common case's loop has no test at all: 6-8% of the call).
+// Guarded: the block uses the last vertex, whose position cannot be read with 16 bytes.
+template <bool Guarded, bool Inside>
+void add_area_block(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, float scale,
                     const RangeTarget& target, Lanes& squares_max, std::size_t& degenerate) {
   const Vec3* positions = mesh.positions.data();
   const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
@@ -78,7 +79,7 @@ void add_area_block(const MeshView& mesh, std::size_t face_begin, std::size_t fa
   const Lanes one_term{0, 0, 0, 1};
   Lanes largest = squares_max;  // a local copy stays in registers: stores to records cannot alias it
   const RangeTarget t = target;
-  for_touching_faces(mesh.indices.data(), face_begin, face_end, inside, t.first, t.end, [&](const std::uint32_t* v) {
+  for_touching_faces(mesh.indices.data(), face_begin, face_end, Inside, t.first, t.end, [&](const std::uint32_t* v) {
     const Lanes p0 = position(v[0]);
     const Lanes normal = cross_lanes((position(v[1]) - p0) * scale, (position(v[2]) - p0) * scale);
     const Lanes squares = normal * normal;
@@ -89,7 +90,7 @@ void add_area_block(const MeshView& mesh, std::size_t face_begin, std::size_t fa
     largest = squares > largest ? squares : largest;
     const Lanes term = __builtin_shufflevector(normal, one_term, 0, 1, 2, 7);
     for (int k = 0; k < 3; ++k)
-      if (inside || t.owns(v[k])) t.records[v[k] - t.first] += term;
+      if (Inside || t.owns(v[k])) t.records[v[k] - t.first] += term;
   });
   squares_max = largest;
 }
@@ -104,18 +105,18 @@ inline float longest_area_term(Lanes squares_max) {
 
 // ---- Every other weighting: the terms of 64 faces at a time from TriangleBatch --------------
 
-// The terms of the faces of one block with a corner in the range, as add_area_block; largest
-// keeps the longest term (direction length times weight, as the exact length sums add them).
-template <Weighting W>
-void add_batched_block(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, bool inside, bool guarded,
-                       float scale, const RangeTarget& target, TriangleBatch& batch, float& largest_term,
-                       std::size_t& degenerate) {
+// The terms of the faces of one block with a corner in the range, as add_area_block (Inside
+// likewise; guarded as its Guarded); largest keeps the longest term (direction length times weight, as the exact length
+// sums add them).
+template <Weighting W, bool Inside>
+void add_batched_block(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, bool guarded, float scale,
+                       const RangeTarget& target, TriangleBatch& batch, float& largest_term, std::size_t& degenerate) {
   const std::uint32_t* indices = mesh.indices.data();
   const RangeTarget t = target;
   float largest = largest_term;
   for (std::size_t f0 = face_begin; f0 < face_end; f0 += TriangleBatch::capacity) {
     const std::size_t count = std::min(TriangleBatch::capacity, face_end - f0);
-    if (!inside && !group_touches(indices, f0, f0 + count, t.first, t.end)) continue;
+    if (!Inside && !group_touches(indices, f0, f0 + count, t.first, t.end)) continue;
     if (guarded)
       batch.load(mesh.positions.data(), indices + 3 * f0, count);
     else
@@ -123,14 +124,14 @@ void add_batched_block(const MeshView& mesh, std::size_t face_begin, std::size_t
     batch.compute<W>(count, scale);
     for (std::size_t i = 0; i < count; ++i) {
       const std::uint32_t* v = indices + 3 * (f0 + i);
-      if (!inside && !touches(v, t.first, t.end)) continue;
+      if (!Inside && !touches(v, t.first, t.end)) continue;
       if (!(batch.length[i] > 0)) {
         if (t.owns(v[0])) ++degenerate;
         continue;
       }
       const Lanes direction{batch.dx[i], batch.dy[i], batch.dz[i], 1};
       for (int k = 0; k < 3; ++k) {
-        if (!inside && !t.owns(v[k])) continue;
+        if (!Inside && !t.owns(v[k])) continue;
         const float w = batch.weight(i, k);
         t.records[v[k] - t.first] += direction * Lanes{w, w, w, 1};
         largest = std::max(largest, batch.length[i] * w);
@@ -225,13 +226,20 @@ RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float sca
     if (!block_touches(bounds, b, target.first, target.end)) continue;
     const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
     const bool inside = owns_all || (target.owns(bounds.min_vertex[b]) && target.owns(bounds.max_vertex[b]));
-    if constexpr (W != Weighting::Area)
-      add_batched_block<W>(mesh, face_begin, face_end, inside, bounds.max_vertex[b] == last, scale, target, batch,
-                           largest, result.degenerate);
-    else if (bounds.max_vertex[b] == last)
-      add_area_block<true>(mesh, face_begin, face_end, inside, scale, target, squares_max, result.degenerate);
+    const bool guarded = bounds.max_vertex[b] == last;
+    if constexpr (W != Weighting::Area) {
+      if (inside)
+        add_batched_block<W, true>(mesh, face_begin, face_end, guarded, scale, target, batch, largest,
+                                   result.degenerate);
+      else
+        add_batched_block<W, false>(mesh, face_begin, face_end, guarded, scale, target, batch, largest,
+                                    result.degenerate);
+    } else if (guarded)
+      add_area_block<true, false>(mesh, face_begin, face_end, scale, target, squares_max, result.degenerate);
+    else if (inside)
+      add_area_block<false, true>(mesh, face_begin, face_end, scale, target, squares_max, result.degenerate);
     else
-      add_area_block<false>(mesh, face_begin, face_end, inside, scale, target, squares_max, result.degenerate);
+      add_area_block<false, false>(mesh, face_begin, face_end, scale, target, squares_max, result.degenerate);
   }
   if constexpr (W == Weighting::Area) largest = longest_area_term(squares_max);
   result.bound = finish_range(target, bound_factor * largest, out, undecided);

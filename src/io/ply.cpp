@@ -1482,7 +1482,83 @@ void write_ascii_element(io::Writer& file, const Mesh& mesh, const OutputElement
   });
 }
 
+// Where a column of the mesh's own float arrays starts and how many floats apart its rows are;
+// base is null for any other column.
+struct FloatSource {
+  const float* base = nullptr;
+  std::size_t stride = 0;
+};
+
+FloatSource float_source(const Mesh& mesh, const OutputColumn& column) {
+  if (column.is_list || column.type != ScalarType::Float32) return {};
+  switch (column.source) {
+    case Source::PositionX: return {&mesh.positions[0].x, 3};
+    case Source::PositionY: return {&mesh.positions[0].y, 3};
+    case Source::PositionZ: return {&mesh.positions[0].z, 3};
+    case Source::NormalX: return {&mesh.normals[0].x, 3};
+    case Source::NormalY: return {&mesh.normals[0].y, 3};
+    case Source::NormalZ: return {&mesh.normals[0].z, 3};
+    case Source::TexcoordU: return {&mesh.texcoords[0].x, 2};
+    case Source::TexcoordV: return {&mesh.texcoords[0].y, 2};
+    case Source::Values:
+    case Source::Indices: break;
+  }
+  return {};
+}
+
+// write_binary_element for the two elements nearly every file has, in the machine's byte order:
+// vertex rows of float columns from the mesh's own arrays (x y z nx ny nz s t), copied float
+// by float, and faces whose only column is the index list with a one-byte count and 4-byte
+// items, copied face by face. The bytes are the general path's: a float goes through double
+// and back unchanged (a NaN keeps its payload here), and face_columns makes the items int only
+// while every index is below 2^31, so an index's bytes are the same as uint or as int. Value by
+// value through double, the general path took 0.25 s for the 5.2 M sphere's 131 MB, ~60% of
+// `normalkit normals` on it. False, having written nothing, for any other element.
+bool write_binary_direct(io::Writer& out, const Mesh& mesh, const OutputElement& element, bool swap) {
+  if (swap || element.count == 0 || element.columns.empty()) return false;
+  constexpr std::size_t flush_size = 1 << 16;
+  std::vector<char> buffer;
+  const OutputColumn& first = element.columns.front();
+  if (element.columns.size() == 1 && first.is_list && first.source == Source::Indices &&
+      first.count_type == ScalarType::UInt8 && (first.type == ScalarType::Int32 || first.type == ScalarType::UInt32)) {
+    const MeshView view = mesh.view();
+    buffer.reserve(flush_size + 1 + std::size_t(4) * 255);
+    for (std::size_t f = 0; f < element.count; ++f) {
+      const std::size_t begin = view.face_begin(f), size = view.face_size(f);
+      buffer.push_back(char(std::uint8_t(size)));
+      const auto* items = reinterpret_cast<const char*>(mesh.indices.data() + begin);
+      buffer.insert(buffer.end(), items, items + 4 * size);
+      if (buffer.size() >= flush_size) {
+        out.write_bytes(buffer.data(), buffer.size());
+        buffer.clear();
+      }
+    }
+    out.write_bytes(buffer.data(), buffer.size());
+    return true;
+  }
+  std::vector<FloatSource> sources;
+  for (const OutputColumn& column : element.columns) {
+    const FloatSource source = float_source(mesh, column);
+    if (!source.base) return false;
+    sources.push_back(source);
+  }
+  const std::size_t row_bytes = 4 * sources.size(), rows = flush_size / row_bytes + 1;
+  buffer.resize(rows * row_bytes);
+  for (std::size_t i0 = 0; i0 < element.count; i0 += rows) {
+    const std::size_t end = std::min(element.count, i0 + rows);
+    char* to = buffer.data();
+    for (std::size_t i = i0; i < end; ++i)
+      for (const FloatSource& source : sources) {
+        std::memcpy(to, source.base + source.stride * i, 4);
+        to += 4;
+      }
+    out.write_bytes(buffer.data(), std::size_t(to - buffer.data()));
+  }
+  return true;
+}
+
 void write_binary_element(io::Writer& out, const Mesh& mesh, const OutputElement& element, bool swap) {
+  if (write_binary_direct(out, mesh, element, swap)) return;
   std::string buffer;
   constexpr std::size_t flush_size = 1 << 16;
   char bytes[8];

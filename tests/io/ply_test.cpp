@@ -552,6 +552,59 @@ TEST(PlyWrite, BinaryOutputExactly) {
   EXPECT_NE(written(mesh).find("format binary_little_endian 1.0\n"), std::string::npos);
 }
 
+// Little endian on this machine takes write_binary_direct (src/io/ply.cpp): float columns of
+// the mesh's own arrays and the index list copied as they are; big endian the general path.
+// Both byte for byte, with texcoords and mixed face sizes, and the direct path declines a
+// vertex element with a column of another source (a property) or of another type (double x).
+TEST(PlyWrite, BinaryOutputOfTexcoordsPolygonsAndPropertiesExactly) {
+  Mesh mesh;
+  mesh.positions = {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}, {-0.0f, 1e-30f, 3e30f}};
+  mesh.indices = {0, 1, 2, 0, 2, 3, 1};
+  mesh.face_offsets = {0, 3, 7};
+  mesh.normals = {{0, 0, 1}, {0, 1, 0}, {1, 0, 0}, {0.6f, 0.8f, 0}};
+  mesh.texcoords = {{0.25f, 0.5f}, {1, 0}, {0, 1}, {0.125f, 0.75f}};
+  const std::string faces_header = "element face 2\nproperty list uchar int vertex_indices\nend_header\n";
+  auto face_bytes = [&](Bytes& body) { body.all(std::uint8_t(3), 0, 1, 2, std::uint8_t(4), 0, 2, 3, 1); };
+  for (const bool big_endian : {false, true}) {
+    const PlyEncoding encoding = big_endian ? PlyEncoding::BinaryBigEndian : PlyEncoding::BinaryLittleEndian;
+    const std::string format = std::string("ply\nformat ") +
+                               (big_endian ? "binary_big_endian" : "binary_little_endian") + " 1.0\nelement vertex 4\n";
+    Bytes body{.data = {}, .big_endian = big_endian};
+    for (int v = 0; v < 4; ++v)
+      body.all(mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z, mesh.normals[v].x, mesh.normals[v].y,
+               mesh.normals[v].z, mesh.texcoords[v].x, mesh.texcoords[v].y);
+    face_bytes(body);
+    EXPECT_EQ(written(mesh, encoding),
+              format +
+                  "property float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\n"
+                  "property float nz\nproperty float s\nproperty float t\n" +
+                  faces_header + body.data);
+
+    Mesh with_property = mesh;
+    with_property.normals.clear();
+    with_property.texcoords.clear();
+    with_property.vertex_properties.push_back(scalar("weight", ScalarType::Float32, {0.5, 1, 2, 4}));
+    Bytes property_body{.data = {}, .big_endian = big_endian};
+    for (int v = 0; v < 4; ++v)
+      property_body.all(mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z, float(0.5 * (1 << v)));
+    face_bytes(property_body);
+    EXPECT_EQ(written(with_property, encoding),
+              format + "property float x\nproperty float y\nproperty float z\nproperty float weight\n" + faces_header +
+                  property_body.data);
+  }
+  // Double positions, as read: written back as double by the general path.
+  const Mesh doubles = read_ply(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty double x\nproperty double y\nproperty double z\n"
+      "end_header\n1 2 3\n",
+      "doubles.ply");
+  Bytes double_body;
+  double_body.all(1.0, 2.0, 3.0);
+  EXPECT_EQ(written(doubles, PlyEncoding::BinaryLittleEndian),
+            "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty double x\nproperty double y\n"
+            "property double z\nend_header\n" +
+                double_body.data);
+}
+
 TEST(PlyWrite, KeepsTheInputEncodingUnlessToldOtherwise) {
   for (const auto& [text, encoding] :
        {std::pair{sample_ascii(), "ascii"}, std::pair{sample_binary(false), "binary_little_endian"},

@@ -55,7 +55,14 @@ class Writer {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
+  // A block of at least `capacity` bytes goes to the file as it is, after what is buffered:
+  // appended, a glTF's 124 MB binary chunk was first copied into as much fresh memory.
   void write(std::string_view text) {
+    if (file_ && text.size() >= capacity) {
+      flush();
+      if (std::fwrite(text.data(), 1, text.size(), file_) != text.size()) failed_ = true;
+      return;
+    }
     buffer_.append(text);
     if (buffer_.size() >= capacity) flush();
   }

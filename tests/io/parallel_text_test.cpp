@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -284,6 +286,42 @@ TEST(WriteItems, AnItemsExceptionReachesTheCaller) {
                                  text.write("x\n");
                                }),
                std::runtime_error);
+}
+
+// Blocks of a megabyte and more bypass the buffer: the file still holds every byte in order,
+// what was buffered before a large block first; and such a block's failed write is reported.
+TEST(FileWriter, LargeBlocksGoToTheFileInOrder) {
+  const std::filesystem::path path = test::temp_dir("file_writer") / "blocks.bin";
+  std::string large(std::size_t(3) << 20, '\0');
+  for (std::size_t i = 0; i < large.size(); ++i) large[i] = char('a' + i % 23);
+  std::FILE* file = std::fopen(path.c_str(), "wb");
+  ASSERT_NE(file, nullptr);
+  {
+    io::Writer out(file);
+    out.write("head ");
+    out.write(large);
+    out.print("{} tail", 42);
+    out.write(std::string_view(large).substr(0, std::size_t(1) << 20));
+    out.flush();
+    EXPECT_FALSE(out.failed());
+  }
+  std::fclose(file);
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream got;
+  got << in.rdbuf();
+  EXPECT_EQ(got.str(), "head " + large + "42 tail" + large.substr(0, std::size_t(1) << 20));
+}
+
+TEST(FileWriter, AFailedLargeBlockIsReported) {
+  const std::string large(std::size_t(3) << 20, 'x');
+  std::FILE* full = std::fopen("/dev/full", "wb");
+  if (!full) GTEST_SKIP() << "no /dev/full on this system";
+  {
+    io::Writer out(full);
+    out.write(large);
+    EXPECT_TRUE(out.failed());
+  }
+  std::fclose(full);
 }
 
 TEST(WriteItems, LargeTextFilesRoundTrip) {

@@ -106,8 +106,8 @@ inline float longest_area_term(Lanes squares_max) {
 // ---- Every other weighting: the terms of 64 faces at a time from TriangleBatch --------------
 
 // The terms of the faces of one block with a corner in the range, as add_area_block (Inside
-// likewise; guarded as its Guarded); largest keeps the longest term (direction length times weight, as the exact length
-// sums add them).
+// likewise; guarded as its Guarded); largest keeps the longest term (direction length times
+// weight, as the exact length sums add them).
 template <Weighting W, bool Inside>
 void add_batched_block(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, bool guarded, float scale,
                        const RangeTarget& target, TriangleBatch& batch, float& largest_term, std::size_t& degenerate) {

@@ -20,15 +20,23 @@ inline Lanes load_lanes(const Vec3* array, std::uint32_t v) {
   return p;
 }
 
-// Lanes 0-2 of the four records r[0..3] as their x, y and z side by side, four floats each.
-inline void store_transposed(const Lanes* r, float* xs, float* ys, float* zs) {
+// The four records r[0..3] transposed: lane j of x is r[j]'s lane 0, of y its lane 1, and so on.
+struct Transposed {
+  Lanes x, y, z, w;
+};
+inline Transposed transpose(const Lanes* r) {
   const Lanes ab = __builtin_shufflevector(r[0], r[1], 0, 4, 1, 5),
               cd = __builtin_shufflevector(r[2], r[3], 0, 4, 1, 5);
-  const Lanes ab_z = __builtin_shufflevector(r[0], r[1], 2, 6, 3, 7);
-  const Lanes cd_z = __builtin_shufflevector(r[2], r[3], 2, 6, 3, 7);
-  const Lanes x4 = __builtin_shufflevector(ab, cd, 0, 1, 4, 5), y4 = __builtin_shufflevector(ab, cd, 2, 3, 6, 7);
-  const Lanes z4 = __builtin_shufflevector(ab_z, cd_z, 0, 1, 4, 5);
-  std::memcpy(xs, &x4, sizeof x4), std::memcpy(ys, &y4, sizeof y4), std::memcpy(zs, &z4, sizeof z4);
+  const Lanes ab_zw = __builtin_shufflevector(r[0], r[1], 2, 6, 3, 7);
+  const Lanes cd_zw = __builtin_shufflevector(r[2], r[3], 2, 6, 3, 7);
+  return {__builtin_shufflevector(ab, cd, 0, 1, 4, 5), __builtin_shufflevector(ab, cd, 2, 3, 6, 7),
+          __builtin_shufflevector(ab_zw, cd_zw, 0, 1, 4, 5), __builtin_shufflevector(ab_zw, cd_zw, 2, 3, 6, 7)};
+}
+
+// Lanes 0-2 of the four records r[0..3] as their x, y and z side by side, four floats each.
+inline void store_transposed(const Lanes* r, float* xs, float* ys, float* zs) {
+  const Transposed t = transpose(r);
+  std::memcpy(xs, &t.x, sizeof t.x), std::memcpy(ys, &t.y, sizeof t.y), std::memcpy(zs, &t.z, sizeof t.z);
 }
 
 }  // namespace nk::detail

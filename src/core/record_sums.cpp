@@ -157,13 +157,7 @@ struct RangeResult {
 #if defined(__SSE2__)
 inline BoundCounts finish_four(const Lanes* r, float limit, float* normal, std::uint8_t* open) {
   using Mask = std::int32_t __attribute__((vector_size(16)));
-  const Lanes ab = __builtin_shufflevector(r[0], r[1], 0, 4, 1, 5),
-              cd = __builtin_shufflevector(r[2], r[3], 0, 4, 1, 5);
-  const Lanes ab_zk = __builtin_shufflevector(r[0], r[1], 2, 6, 3, 7);
-  const Lanes cd_zk = __builtin_shufflevector(r[2], r[3], 2, 6, 3, 7);
-  const Lanes x = __builtin_shufflevector(ab, cd, 0, 1, 4, 5), y = __builtin_shufflevector(ab, cd, 2, 3, 6, 7);
-  const Lanes z = __builtin_shufflevector(ab_zk, cd_zk, 0, 1, 4, 5);
-  const Lanes k = __builtin_shufflevector(ab_zk, cd_zk, 2, 3, 6, 7);
+  const auto [x, y, z, k] = transpose(r);
   const Lanes sum_length = _mm_sqrt_ps(x * x + y * y + z * z);
   const Lanes most = Lanes{} + float(max_bounded_corners), limits = Lanes{} + limit;
   const Mask none = k == Lanes{};

@@ -1482,6 +1482,9 @@ void write_ascii_element(io::Writer& file, const Mesh& mesh, const OutputElement
   });
 }
 
+// Bytes a binary element body collects before handing them to the Writer.
+constexpr std::size_t flush_size = 1 << 16;
+
 // Where a column of the mesh's own float arrays starts and how many floats apart its rows are;
 // base is null for any other column.
 struct FloatSource {
@@ -1516,7 +1519,6 @@ FloatSource float_source(const Mesh& mesh, const OutputColumn& column) {
 // `normalkit normals` on it. False, having written nothing, for any other element.
 bool write_binary_direct(io::Writer& out, const Mesh& mesh, const OutputElement& element, bool swap) {
   if (swap || element.count == 0 || element.columns.empty()) return false;
-  constexpr std::size_t flush_size = 1 << 16;
   std::vector<char> buffer;
   const OutputColumn& first = element.columns.front();
   if (element.columns.size() == 1 && first.is_list && first.source == Source::Indices &&
@@ -1560,7 +1562,6 @@ bool write_binary_direct(io::Writer& out, const Mesh& mesh, const OutputElement&
 void write_binary_element(io::Writer& out, const Mesh& mesh, const OutputElement& element, bool swap) {
   if (write_binary_direct(out, mesh, element, swap)) return;
   std::string buffer;
-  constexpr std::size_t flush_size = 1 << 16;
   char bytes[8];
   auto put = [&](double value, ScalarType type) {
     store_from_double(bytes, value, type, swap);

@@ -18,6 +18,10 @@
 namespace nk {
 
 struct CornerCache;
+namespace detail {
+struct RangeFaces;
+struct RangeFacesCache;
+}  // namespace detail
 
 struct TopologyOptions {
   bool weld = false;  // merge vertices whose positions are identical (nk::weld_vertices, tolerance 0)
@@ -78,6 +82,14 @@ class Topology {
   // first_use_corner_offsets()[n + 1] - first_use_corner_offsets()[n] corners.
   std::span<const std::uint32_t> first_use_corner_offsets() const { return first_use_offsets_; }
 
+  // Per range of the vertex sums' partition, the faces of shared blocks that reach into the
+  // range (src/core/range_faces.hpp), for the summed indices (first_use_indices() when there are
+  // any, else indices()): listed on the first call, for the partition of the calling thread
+  // count, and kept (thread-safe; copies of this Topology share them). Null when nothing is
+  // listed: a polygon mesh, one range, or beyond one entry per face. Internal to the normal
+  // kernels, whose per-frame vertex sums make the first call.
+  const detail::RangeFaces* range_faces() const;
+
   // Per vertex, whether its corners form one manifold fan, and its boundary edges: internal to
   // corner normals (src/core/one_fan_vertices.hpp). A property of the indices alone, worked out
   // on the first call and kept (thread-safe; copies of this Topology share it).
@@ -109,6 +121,7 @@ class Topology {
   Indices first_use_offsets_;
   std::vector<std::uint32_t> first_use_block_min_;
   std::vector<std::uint32_t> first_use_block_max_;
+  std::shared_ptr<detail::RangeFacesCache> range_faces_;
   std::shared_ptr<CornerCache> corner_cache_;
 };
 

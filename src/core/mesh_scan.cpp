@@ -7,6 +7,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
 
 #include "normalkit/error.hpp"
 
@@ -204,6 +205,12 @@ BlockBounds check_indices(const MeshView& mesh) {
     }
   }
   return bounds;
+}
+
+VertexPartition vertex_partition(std::size_t vertex_count, std::size_t face_count, const BlockBounds& bounds) {
+  const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  if (threads == 1 || face_count < parallel_face_threshold) return {vertex_count, 1};
+  return {vertex_count, vertex_range_count(vertex_count, bounds, threads)};
 }
 
 std::size_t vertex_range_count(std::size_t vertex_count, const BlockBounds& bounds, std::size_t threads) {

@@ -61,9 +61,26 @@ void check_corner_count(const MeshView& mesh);
 template <typename Body>
 void for_chunks(std::size_t count, std::size_t faces, std::size_t grain, const Body& body);
 
-// Runs body(first_vertex, end_vertex) for a partition of [0, vertex_count) into contiguous
-// ranges, in parallel. Which partition is chosen may depend on the thread count; kernels that
-// use it must give each vertex the same result whatever its range (they sum in face order).
+// A partition of [0, vertex_count) into `ranges` contiguous ranges of (nearly) equal size.
+struct VertexPartition {
+  std::size_t vertex_count = 0, ranges = 1;
+  std::uint32_t first(std::size_t r) const { return std::uint32_t(vertex_count * r / ranges); }
+  std::uint32_t end(std::size_t r) const { return std::uint32_t(vertex_count * (r + 1) / ranges); }
+  friend bool operator==(const VertexPartition&, const VertexPartition&) = default;
+};
+
+// The partition for_vertex_ranges makes on the current task arena: one range on one thread or
+// below parallel_face_threshold faces, else vertex_range_count's.
+VertexPartition vertex_partition(std::size_t vertex_count, std::size_t face_count, const BlockBounds& bounds);
+
+// Runs body(r, first_vertex, end_vertex) for each range r of the partition, in parallel (on the
+// calling thread when it has one range). Which partition is chosen may depend on the thread
+// count; kernels that use it must give each vertex the same result whatever its range (they sum
+// in face order).
+template <typename Body>
+void for_partition(const VertexPartition& partition, const Body& body);
+
+// for_partition(vertex_partition(...)) with body(first_vertex, end_vertex).
 template <typename Body>
 void for_vertex_ranges(std::size_t vertex_count, std::size_t face_count, const BlockBounds& bounds, const Body& body);
 

@@ -22,6 +22,7 @@
 
 #include "lanes.hpp"
 #include "normalkit/huge_pages.hpp"
+#include "range_faces.hpp"
 #include "touching_faces.hpp"
 #include "triangle_batch.hpp"
 
@@ -33,6 +34,23 @@ struct RangeTarget {
   Lanes* records;
   std::uint32_t first, end;
   bool owns(std::uint32_t v) const { return v >= first && v < end; }
+};
+
+// How the corners of a face add into the range's records. Inside: every corner is the range's, so
+// none is tested (the common case's loop has no test at all: 6-8% of the call). Tested: a corner
+// adds when the range owns it. Sunk: every corner adds, without a branch, into its record when
+// the range owns it and else into a sink (Sinks) -- for the listed faces of shared blocks
+// (range_faces.hpp), whose corners in the range follow no pattern a branch predictor learns:
+// 5-8% of a reused Topology's call on the 5.2M sphere, 2 threads. In a rescanned shared block the
+// branches measured faster (3-4% of the from-scratch call), so there the corners are Tested.
+enum class Corners { Inside, Tested, Sunk };
+
+// The sinks of Corners::Sunk: eight sets of three taken in turn, so that their read-modify-writes
+// form no long chain. Nothing reads them.
+struct Sinks {
+  Lanes slot[3 * 8];
+  std::size_t turn = 0;
+  Lanes* next() { return slot + 3 * (turn++ & 7); }
 };
 
 // ---- Area weighting: the face vector itself, computed in the lanes --------------------------
@@ -62,14 +80,13 @@ inline bool any_positive_xyz(Lanes squares) {
 #endif
 }
 
-// The area terms of the faces [face_begin, face_end) of one block with a corner in the range
-// added into its records; squares_max keeps the largest squared component of any term, lane by
-// lane. Inside: every vertex of the block is the range's, so no face or corner is tested (a
-// template parameter, so that the common case's loop has no test at all: 6-8% of the call).
-// Guarded: the block uses the last vertex, whose position cannot be read with 16 bytes.
-template <bool Guarded, bool Inside>
-void add_area_block(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, float scale,
-                    const RangeTarget& target, Lanes& squares_max, std::size_t& degenerate) {
+// The area terms of the faces walk(visit) visits (visit(v), v a face's three indices, for faces
+// with a corner in the range, in face order) added into the range's records; squares_max keeps
+// the largest squared component of any term, lane by lane; C: how corners add (Corners).
+// Guarded: a face may use the last vertex, whose position cannot be read with 16 bytes.
+template <bool Guarded, Corners C, typename Walk>
+void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const RangeTarget& target, Lanes& squares_max,
+                    std::size_t& degenerate) {
   const Vec3* positions = mesh.positions.data();
   const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
   auto position = [&](std::uint32_t v) {
@@ -79,7 +96,8 @@ void add_area_block(const MeshView& mesh, std::size_t face_begin, std::size_t fa
   const Lanes one_term{0, 0, 0, 1};
   Lanes largest = squares_max;  // a local copy stays in registers: stores to records cannot alias it
   const RangeTarget t = target;
-  for_touching_faces(mesh.indices.data(), face_begin, face_end, Inside, t.first, t.end, [&](const std::uint32_t* v) {
+  Sinks sinks;
+  walk([&](const std::uint32_t* v) {
     const Lanes p0 = position(v[0]);
     const Lanes normal = cross_lanes((position(v[1]) - p0) * scale, (position(v[2]) - p0) * scale);
     const Lanes squares = normal * normal;
@@ -89,10 +107,31 @@ void add_area_block(const MeshView& mesh, std::size_t face_begin, std::size_t fa
     }
     largest = squares > largest ? squares : largest;
     const Lanes term = __builtin_shufflevector(normal, one_term, 0, 1, 2, 7);
-    for (int k = 0; k < 3; ++k)
-      if (Inside || t.owns(v[k])) t.records[v[k] - t.first] += term;
+    if constexpr (C == Corners::Sunk) {
+      Lanes* const sink = sinks.next();
+      for (int k = 0; k < 3; ++k) *(t.owns(v[k]) ? t.records + (v[k] - t.first) : sink + k) += term;
+    } else {
+      for (int k = 0; k < 3; ++k)
+        if (C == Corners::Inside || t.owns(v[k])) t.records[v[k] - t.first] += term;
+    }
   });
   squares_max = largest;
+}
+
+// The faces of [face_begin, face_end) with a corner in the range (all of them when Inside), 16
+// at a time through for_touching_faces.
+template <bool Inside>
+auto block_walk(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, const RangeTarget& t) {
+  return [&mesh, face_begin, face_end, t](const auto& visit) {
+    for_touching_faces(mesh.indices.data(), face_begin, face_end, Inside, t.first, t.end, visit);
+  };
+}
+
+// The listed faces (a Topology's RangeFaces), each of which has a corner in the range.
+inline auto listed_walk(const MeshView& mesh, std::span<const std::uint32_t> faces) {
+  return [&mesh, faces](const auto& visit) {
+    for (const std::uint32_t f : faces) visit(mesh.indices.data() + 3 * std::size_t(f));
+  };
 }
 
 // An upper bound of every area term's length |N| = sqrt(fl(Nx^2 + Ny^2 + Nz^2)) as
@@ -105,40 +144,65 @@ inline float longest_area_term(Lanes squares_max) {
 
 // ---- Every other weighting: the terms of 64 faces at a time from TriangleBatch --------------
 
-// The terms of the faces of one block with a corner in the range, as add_area_block (Inside
-// likewise; guarded as its Guarded); largest keeps the longest term (direction length times
-// weight, as the exact length sums add them).
+// The terms of `count` <= TriangleBatch::capacity faces whose indices are `corners` (3 per
+// face), added as add_area_terms adds them (Inside as Corners::Inside, else Tested; guarded as
+// its Guarded); largest keeps the longest term (direction length times weight, as the exact
+// length sums add them).
+template <Weighting W, bool Inside>
+void add_batched_group(const Vec3* positions, const std::uint32_t* corners, std::size_t count, bool guarded,
+                       float scale, const RangeTarget& t, TriangleBatch& batch, float& largest_term,
+                       std::size_t& degenerate) {
+  float largest = largest_term;  // a local copy stays in registers: stores to records cannot alias it
+  if (guarded)
+    batch.load(positions, corners, count);
+  else
+    batch.load_wide(positions, corners, count);
+  batch.compute<W>(count, scale);
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::uint32_t* v = corners + 3 * i;
+    const Lanes direction{batch.dx[i], batch.dy[i], batch.dz[i], 1};
+    if (!(batch.length[i] > 0)) {  // direction and weights are meaningless
+      if (t.owns(v[0])) ++degenerate;
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!Inside && !t.owns(v[k])) continue;
+      const float w = batch.weight(i, k);
+      t.records[v[k] - t.first] += direction * Lanes{w, w, w, 1};
+      largest = std::max(largest, batch.length[i] * w);
+    }
+  }
+  largest_term = largest;
+}
+
+// The faces of one block with a corner in the range, 64 at a time (groups without one skipped).
 template <Weighting W, bool Inside>
 void add_batched_block(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, bool guarded, float scale,
                        const RangeTarget& target, TriangleBatch& batch, float& largest_term, std::size_t& degenerate) {
   const std::uint32_t* indices = mesh.indices.data();
   const RangeTarget t = target;
-  float largest = largest_term;
   for (std::size_t f0 = face_begin; f0 < face_end; f0 += TriangleBatch::capacity) {
     const std::size_t count = std::min(TriangleBatch::capacity, face_end - f0);
     if (!Inside && !group_touches(indices, f0, f0 + count, t.first, t.end)) continue;
-    if (guarded)
-      batch.load(mesh.positions.data(), indices + 3 * f0, count);
-    else
-      batch.load_wide(mesh.positions.data(), indices + 3 * f0, count);
-    batch.compute<W>(count, scale);
-    for (std::size_t i = 0; i < count; ++i) {
-      const std::uint32_t* v = indices + 3 * (f0 + i);
-      if (!Inside && !touches(v, t.first, t.end)) continue;
-      if (!(batch.length[i] > 0)) {
-        if (t.owns(v[0])) ++degenerate;
-        continue;
-      }
-      const Lanes direction{batch.dx[i], batch.dy[i], batch.dz[i], 1};
-      for (int k = 0; k < 3; ++k) {
-        if (!Inside && !t.owns(v[k])) continue;
-        const float w = batch.weight(i, k);
-        t.records[v[k] - t.first] += direction * Lanes{w, w, w, 1};
-        largest = std::max(largest, batch.length[i] * w);
-      }
-    }
+    add_batched_group<W, Inside>(mesh.positions.data(), indices + 3 * f0, count, guarded, scale, t, batch, largest_term,
+                                 degenerate);
   }
-  largest_term = largest;
+}
+
+// The listed faces, 64 at a time, their indices gathered into one group.
+template <Weighting W>
+void add_batched_listed(const MeshView& mesh, std::span<const std::uint32_t> faces, bool guarded, float scale,
+                        const RangeTarget& target, TriangleBatch& batch, float& largest_term, std::size_t& degenerate) {
+  const std::uint32_t* indices = mesh.indices.data();
+  const RangeTarget t = target;
+  std::uint32_t corners[3 * TriangleBatch::capacity];
+  for (std::size_t i0 = 0; i0 < faces.size(); i0 += TriangleBatch::capacity) {
+    const std::size_t count = std::min(TriangleBatch::capacity, faces.size() - i0);
+    for (std::size_t i = 0; i < count; ++i)
+      std::memcpy(corners + 3 * i, indices + 3 * std::size_t(faces[i0 + i]), 3 * sizeof(std::uint32_t));
+    add_batched_group<W, false>(mesh.positions.data(), corners, count, guarded, scale, t, batch, largest_term,
+                                degenerate);
+  }
 }
 
 // ---- One vertex range -----------------------------------------------------------------------
@@ -205,9 +269,10 @@ BoundCounts finish_range(const RangeTarget& target, float limit, Vec3* out, std:
 }
 
 // Sums the terms of the corners in the range into its records (zeroed here), then finishes it.
+// listed: the range's RangeFaces list, or null (then shared blocks are rescanned).
 template <Weighting W>
 RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float scale, const RangeTarget& target,
-                      Vec3* out, std::uint8_t* undecided) {
+                      const std::span<const std::uint32_t>* listed, Vec3* out, std::uint8_t* undecided) {
   RangeResult result;
   std::fill(target.records, target.records + (target.end - target.first), Lanes{});
   const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
@@ -216,11 +281,27 @@ RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float sca
   Lanes squares_max{};
   float largest = 0;
   TriangleBatch batch;
+  const std::uint32_t* next_listed = listed ? listed->data() : nullptr;
   for (std::size_t b = 0; b < bounds.block_count(); ++b) {
     if (!block_touches(bounds, b, target.first, target.end)) continue;
     const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
-    const bool inside = owns_all || (target.owns(bounds.min_vertex[b]) && target.owns(bounds.max_vertex[b]));
+    const bool inside = owns_all || block_inside(bounds, b, target.first, target.end);
     const bool guarded = bounds.max_vertex[b] == last;
+    if (!inside && listed) {  // the block's listed faces: those with a corner in the range
+      const std::uint32_t* const stop =
+          std::lower_bound(next_listed, listed->data() + listed->size(), std::uint32_t(face_end));
+      const std::span<const std::uint32_t> block_faces(next_listed, stop);
+      next_listed = stop;
+      if constexpr (W != Weighting::Area)
+        add_batched_listed<W>(mesh, block_faces, guarded, scale, target, batch, largest, result.degenerate);
+      else if (guarded)
+        add_area_terms<true, Corners::Sunk>(mesh, listed_walk(mesh, block_faces), scale, target, squares_max,
+                                            result.degenerate);
+      else
+        add_area_terms<false, Corners::Sunk>(mesh, listed_walk(mesh, block_faces), scale, target, squares_max,
+                                             result.degenerate);
+      continue;
+    }
     if constexpr (W != Weighting::Area) {
       if (inside)
         add_batched_block<W, true>(mesh, face_begin, face_end, guarded, scale, target, batch, largest,
@@ -229,11 +310,14 @@ RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float sca
         add_batched_block<W, false>(mesh, face_begin, face_end, guarded, scale, target, batch, largest,
                                     result.degenerate);
     } else if (guarded)
-      add_area_block<true, false>(mesh, face_begin, face_end, scale, target, squares_max, result.degenerate);
+      add_area_terms<true, Corners::Tested>(mesh, block_walk<false>(mesh, face_begin, face_end, target), scale, target,
+                                            squares_max, result.degenerate);
     else if (inside)
-      add_area_block<false, true>(mesh, face_begin, face_end, scale, target, squares_max, result.degenerate);
+      add_area_terms<false, Corners::Inside>(mesh, block_walk<true>(mesh, face_begin, face_end, target), scale, target,
+                                             squares_max, result.degenerate);
     else
-      add_area_block<false, false>(mesh, face_begin, face_end, scale, target, squares_max, result.degenerate);
+      add_area_terms<false, Corners::Tested>(mesh, block_walk<false>(mesh, face_begin, face_end, target), scale, target,
+                                             squares_max, result.degenerate);
   }
   if constexpr (W == Weighting::Area) largest = longest_area_term(squares_max);
   result.bound = finish_range(target, bound_factor * largest, out, undecided);
@@ -243,15 +327,21 @@ RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float sca
 }  // namespace
 
 BoundedSums record_sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                 std::span<Vec3> out, std::uint8_t* undecided) {
+                                 std::span<Vec3> out, std::uint8_t* undecided, const RangeFaces* listed) {
   BoundedSums sums;
   std::mutex mutex;
-  for_vertex_ranges(mesh.vertex_count(), mesh.face_count(), bounds, [&](std::uint32_t first, std::uint32_t end) {
+  const VertexPartition partition = vertex_partition(mesh.vertex_count(), mesh.face_count(), bounds);
+  // Lists made for another partition (a Topology first used on another thread count) are not used.
+  if (listed && !(listed->partition == partition)) listed = nullptr;
+  for_partition(partition, [&](std::size_t range, std::uint32_t first, std::uint32_t end) {
     if (first == end) return;
     const LargeBuffer<Lanes> records = make_large_buffer<Lanes>(end - first);
     const RangeTarget target{records.get(), first, end};
-    const RangeResult r = dispatch(
-        weighting, [&]<Weighting W>() { return sum_range<W>(mesh, bounds, scale, target, out.data(), undecided); });
+    const std::span<const std::uint32_t> faces = listed ? listed->of(range) : std::span<const std::uint32_t>();
+    const std::span<const std::uint32_t>* range_faces = listed ? &faces : nullptr;
+    const RangeResult r = dispatch(weighting, [&]<Weighting W>() {
+      return sum_range<W>(mesh, bounds, scale, target, range_faces, out.data(), undecided);
+    });
     std::lock_guard lock(mutex);
     sums.degenerate_faces += r.degenerate;
     sums.bound.empty += r.bound.empty;

@@ -11,6 +11,8 @@
 
 namespace nk::detail {
 
+struct RangeFaces;
+
 struct BoundedSums {
   std::size_t degenerate_faces = 0;
   BoundCounts bound;
@@ -21,14 +23,17 @@ struct BoundedSums {
 // (flagged in undecided[v]), zero where v has no term. Each vertex range is bounded by the
 // longest term its own task evaluated (at least every term of its vertices), so fewer vertices
 // may be left undecided than with the mesh's longest. `mesh` is a valid triangle mesh; out and
-// undecided have a slot per vertex.
+// undecided have a slot per vertex. listed: a Topology's RangeFaces of this mesh (range_faces.hpp),
+// used when they were made for the partition of this call; the result is the same without them.
 BoundedSums record_sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                 std::span<Vec3> out, std::uint8_t* undecided);
+                                 std::span<Vec3> out, std::uint8_t* undecided, const RangeFaces* listed = nullptr);
 
 // The same for any valid mesh (vertex_normals.cpp): record_sums_by_bound on a triangle mesh,
 // else the 12-byte scatter with each vertex's terms counted or, given a Topology's
-// corner_offsets, with k its corner count, then normalise_by_bound.
+// corner_offsets, with k its corner count, then normalise_by_bound. listed as for
+// record_sums_by_bound (triangle meshes only).
 BoundedSums sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                          std::span<Vec3> out, std::uint8_t* undecided, const std::uint32_t* corner_offsets = nullptr);
+                          std::span<Vec3> out, std::uint8_t* undecided, const std::uint32_t* corner_offsets = nullptr,
+                          const RangeFaces* listed = nullptr);
 
 }  // namespace nk::detail

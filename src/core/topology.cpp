@@ -13,11 +13,13 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "corner_cache.hpp"
 #include "mesh_scan.hpp"
 #include "normalkit/weld.hpp"
 #include "one_fan_vertices.hpp"
+#include "range_faces.hpp"
 #include "vertex_order.hpp"
 
 namespace nk {
@@ -74,6 +76,7 @@ Topology Topology::build_from(const MeshView& input, const TopologyOptions& opti
 
   Topology topology;
   topology.corner_cache_ = std::make_shared<CornerCache>();
+  topology.range_faces_ = std::make_shared<detail::RangeFacesCache>();
   topology.vertex_count_ = input.vertex_count();
   topology.face_offsets_.assign(input.face_offsets.begin(), input.face_offsets.end());
   if (borrow)
@@ -129,9 +132,28 @@ Topology Topology::build_from(const MeshView& input, const TopologyOptions& opti
   return topology;
 }
 
+const detail::RangeFaces* Topology::range_faces() const {
+  if (!range_faces_ || !face_offsets_.empty()) return nullptr;  // default-constructed, or polygons
+  // Isolated, as fan_shapes below: a thread waiting inside the parallel listing must not take
+  // up another task of its caller's that could call this again and block on its own once_flag.
+  std::call_once(range_faces_->once, [&] {
+    tbb::this_task_arena::isolate([&] {
+      const bool renumbered = !first_use_order_.empty();
+      const MeshView summed{{}, renumbered ? std::span<const std::uint32_t>(first_use_indices_) : indices(), {}};
+      const detail::BlockBounds bounds = renumbered ? detail::block_bounds(first_use_block_min_, first_use_block_max_)
+                                                    : detail::block_bounds(block_min_, block_max_);
+      // Capped at one entry (4 bytes) per face, a third of what the index copy takes.
+      range_faces_->listed = detail::list_range_faces(
+          summed, bounds, detail::vertex_partition(vertex_count_, face_count(), bounds), face_count());
+    });
+  });
+  return range_faces_->listed.ranges() > 0 ? &range_faces_->listed : nullptr;
+}
+
 std::span<const std::uint8_t> Topology::fan_shapes() const {
   if (!corner_cache_) return {};  // a default-constructed (empty) Topology
-  std::call_once(corner_cache_->shapes_once, [&] { corner_cache_->shapes = detail::fan_shapes(*this); });
+  std::call_once(corner_cache_->shapes_once,
+                 [&] { tbb::this_task_arena::isolate([&] { corner_cache_->shapes = detail::fan_shapes(*this); }); });
   return corner_cache_->shapes;
 }
 

@@ -320,8 +320,9 @@ void exact_lengths(const MeshView& mesh, const BlockBounds& bounds, Weighting we
 }  // namespace
 
 BoundedSums sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                          std::span<Vec3> out, std::uint8_t* undecided, const std::uint32_t* corner_offsets) {
-  if (mesh.triangles_only()) return record_sums_by_bound(mesh, bounds, weighting, scale, out, undecided);
+                          std::span<Vec3> out, std::uint8_t* undecided, const std::uint32_t* corner_offsets,
+                          const RangeFaces* listed) {
+  if (mesh.triangles_only()) return record_sums_by_bound(mesh, bounds, weighting, scale, out, undecided, listed);
   if (corner_offsets) {
     const SumResult sums = accumulate_vertex_sums(mesh, bounds, weighting, scale, out, {});
     return {sums.degenerate_faces,

@@ -1,0 +1,54 @@
+// Internal to src/core: what a Topology keeps so that the per-frame sums skip the rescans of
+// shared blocks (docs/normals.md, Topology reuse).
+//
+// A task of the vertex sums owns a range of vertices and walks, in order, the blocks whose
+// vertex bounds meet its range. A block that lies inside the range it adds whole; one that
+// reaches beyond it (a block shared with other ranges) it rescans, 16 faces at a time, for the
+// few faces with a corner in the range. On the 5.2 M sphere with 8 ranges, 60% of the block
+// visits are such rescans (1341 of 2234), for 1.6 M faces that touch: 15-20% of the time of a
+// one-thread call made to use those ranges. The faces do not change from frame to frame, so a
+// Topology lists them once, per range, and the sums then visit exactly those faces, in the same
+// order: the same terms in the same order for every vertex, so the same bits.
+#pragma once
+
+#include <cstdint>
+#include <mutex>
+#include <span>
+#include <vector>
+
+#include "mesh_scan.hpp"
+#include "normalkit/huge_pages.hpp"
+
+namespace nk::detail {
+
+// Per range r of a partition into `ranges()` ranges: the faces, ascending, of the blocks that
+// meet the range without lying inside it (block_inside) that have a corner in the range.
+struct RangeFaces {
+  VertexPartition partition;           // the partition listed for
+  std::vector<std::uint32_t> offsets;  // ranges() + 1 offsets into faces; empty: nothing listed
+  std::vector<std::uint32_t, FillLaterAllocator<std::uint32_t>> faces;
+
+  std::size_t ranges() const { return offsets.empty() ? 0 : offsets.size() - 1; }
+  std::span<const std::uint32_t> of(std::size_t r) const {
+    return std::span<const std::uint32_t>(faces).subspan(offsets[r], offsets[r + 1] - offsets[r]);
+  }
+};
+
+// The listing for `partition`, of a valid triangle mesh with its block bounds; empty when the
+// partition has one range, or when the lists would hold more than max_faces entries (4 bytes
+// each; a face is listed once per range it reaches into beyond its block's, at most 3 times).
+RangeFaces list_range_faces(const MeshView& mesh, const BlockBounds& bounds, const VertexPartition& partition,
+                            std::size_t max_faces);
+
+// What a Topology keeps of them (Topology::range_faces): listed once, on the first call.
+struct RangeFacesCache {
+  std::once_flag once;
+  RangeFaces listed;
+};
+
+// Whether block b lies inside [first, end): every vertex it uses is in the range.
+inline bool block_inside(const BlockBounds& bounds, std::size_t b, std::uint32_t first, std::uint32_t end) {
+  return bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end;
+}
+
+}  // namespace nk::detail

@@ -1,0 +1,161 @@
+// The faces a Topology lists per vertex range for its per-frame sums (src/core/range_faces.hpp):
+// exactly the faces of shared blocks that reach into each range, and sums over them bitwise the
+// from-scratch ones, under every weighting, with degenerate faces, on the thread counts that use
+// the lists and on one that does not.
+#include <gtest/gtest.h>
+
+#include <tbb/task_arena.h>
+
+#include <cstring>
+#include <vector>
+
+#include "../../src/core/mesh_scan.hpp"
+#include "../../src/core/range_faces.hpp"
+#include "normalkit/generate.hpp"
+#include "normalkit/normals.hpp"
+#include "normalkit/topology.hpp"
+
+namespace {
+
+using nk::detail::BlockBounds;
+using nk::detail::RangeFaces;
+using nk::detail::VertexPartition;
+using U = std::vector<std::uint32_t>;
+
+constexpr std::size_t block = nk::detail::faces_per_block;
+
+// Per range, the listing by its definition: every face, in order, whose block meets the range
+// without lying inside it and which has a corner in the range.
+std::vector<U> listing_by_definition(const nk::MeshView& mesh, const BlockBounds& bounds, const VertexPartition& p) {
+  std::vector<U> lists(p.ranges);
+  for (std::size_t r = 0; r < p.ranges; ++r) {
+    const std::uint32_t first = p.first(r), end = p.end(r);
+    for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+      const std::size_t b = f / block;
+      const bool shared = bounds.max_vertex[b] >= first && bounds.min_vertex[b] < end &&
+                          !(bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
+      bool touches = false;
+      for (int k = 0; k < 3; ++k) touches |= mesh.indices[3 * f + k] >= first && mesh.indices[3 * f + k] < end;
+      if (shared && touches) lists[r].push_back(std::uint32_t(f));
+    }
+  }
+  return lists;
+}
+
+TEST(RangeFaces, ListsExactlyTheFacesOfSharedBlocksThatReachIntoEachRange) {
+  const nk::Mesh m = nk::icosphere(7);  // 327,680 faces in 80 blocks; later faces reach back
+  const nk::MeshView mesh = m.view();
+  const BlockBounds bounds = nk::detail::check_indices(mesh);
+  const VertexPartition partition{mesh.vertex_count(), 8};
+  const RangeFaces listed = nk::detail::list_range_faces(mesh, bounds, partition, mesh.face_count());
+  ASSERT_EQ(listed.ranges(), 8u);
+  const std::vector<U> expected = listing_by_definition(mesh, bounds, partition);
+  std::size_t total = 0;
+  for (std::size_t r = 0; r < 8; ++r) {
+    EXPECT_EQ(U(listed.of(r).begin(), listed.of(r).end()), expected[r]) << "range " << r;
+    total += expected[r].size();
+  }
+  EXPECT_GT(total, mesh.face_count() / 20);  // a mesh whose shared blocks matter
+  EXPECT_LT(total, mesh.face_count());
+}
+
+TEST(RangeFaces, NothingIsListedForOneRangeOrBeyondTheCapOrForPolygons) {
+  const nk::Mesh m = nk::icosphere(7);
+  const nk::MeshView mesh = m.view();
+  const BlockBounds bounds = nk::detail::check_indices(mesh);
+  EXPECT_EQ(nk::detail::list_range_faces(mesh, bounds, {mesh.vertex_count(), 1}, mesh.face_count()).ranges(), 0u);
+  const VertexPartition partition{mesh.vertex_count(), 8};
+  std::size_t total = 0;
+  for (const U& list : listing_by_definition(mesh, bounds, partition)) total += list.size();
+  EXPECT_EQ(nk::detail::list_range_faces(mesh, bounds, partition, total).faces.size(), total);
+  EXPECT_EQ(nk::detail::list_range_faces(mesh, bounds, partition, total - 1).ranges(), 0u);
+
+  // A Topology lists nothing on one thread, nor for a mesh with face offsets (its sums are not
+  // the records' that use the lists), here the same triangles.
+  const nk::Topology one_thread = nk::Topology::build(mesh);
+  EXPECT_EQ(tbb::task_arena(1).execute([&] { return one_thread.range_faces(); }), nullptr);
+  std::vector<std::uint32_t> offsets(mesh.face_count() + 1);
+  for (std::size_t f = 0; f < offsets.size(); ++f) offsets[f] = std::uint32_t(3 * f);
+  const nk::Topology polygons = nk::Topology::build({m.positions, m.indices, offsets});
+  EXPECT_EQ(tbb::task_arena(2).execute([&] { return polygons.range_faces(); }), nullptr);
+}
+
+// A sphere with zero-area faces throughout (each 61st face's second corner moved onto its
+// first, which also flattens the faces that share that edge) and new positions per frame.
+nk::Mesh damaged_sphere() {
+  nk::Mesh m = nk::icosphere(7);
+  for (std::size_t f = 0; f < m.indices.size() / 3; f += 61)
+    m.positions[m.indices[3 * f + 1]] = m.positions[m.indices[3 * f]];
+  return m;
+}
+
+void expect_bitwise(const std::vector<nk::Vec3>& a, const std::vector<nk::Vec3>& b, const char* what) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(nk::Vec3)), 0) << what;
+}
+
+// Under the calling arena: the per-frame normals of both frames over a Topology equal the
+// from-scratch ones bit for bit, and the first of those calls listed the shared blocks' faces
+// for this thread count's partition, including the guarded last vertex's.
+void expect_per_frame_sums_bitwise(const nk::Mesh& m, const nk::MeshView& next, int threads) {
+  const nk::Topology topology = nk::Topology::build(m.view());
+  for (const nk::Weighting w :
+       {nk::Weighting::Uniform, nk::Weighting::Angle, nk::Weighting::Area, nk::Weighting::Max,
+        nk::Weighting::InverseEdgeLength, nk::Weighting::InverseSqrtEdgeLength, nk::Weighting::AreaAngle}) {
+    const nk::NormalOptions options{.weighting = w};
+    for (const nk::MeshView& frame : {m.view(), next}) {
+      std::vector<nk::Vec3> scratch(frame.vertex_count()), reused(frame.vertex_count());
+      const nk::Diagnostics a = nk::vertex_normals(frame, scratch, options);
+      const nk::Diagnostics b = nk::vertex_normals(topology, frame.positions, reused, options);
+      expect_bitwise(scratch, reused, nk::to_string(w));
+      EXPECT_GT(a.degenerate_faces, 0u);
+      EXPECT_EQ(a.degenerate_faces, b.degenerate_faces) << nk::to_string(w);
+      EXPECT_EQ(a.isolated_vertices, b.isolated_vertices) << nk::to_string(w);
+      EXPECT_EQ(a.cancelled_vertices, b.cancelled_vertices) << nk::to_string(w);
+    }
+  }
+  ASSERT_NE(topology.range_faces(), nullptr) << threads << " threads";
+  const BlockBounds bounds = nk::detail::check_indices(m.view());
+  EXPECT_EQ(topology.range_faces()->partition,
+            nk::detail::vertex_partition(m.positions.size(), m.indices.size() / 3, bounds));
+  const auto last = std::uint32_t(m.positions.size() - 1);
+  bool guarded_listed = false;
+  for (const std::uint32_t f : topology.range_faces()->faces) guarded_listed |= bounds.max_vertex[f / block] == last;
+  EXPECT_TRUE(guarded_listed);
+  const nk::Topology copy = topology;  // copies share them
+  EXPECT_EQ(copy.range_faces(), topology.range_faces());
+}
+
+TEST(RangeFaces, PerFrameSumsOverTheListsAreBitwiseTheFromScratchOnes) {
+  const nk::Mesh m = damaged_sphere();
+  std::vector<nk::Vec3> moved = m.positions;  // the next frame: every vertex moved
+  for (std::size_t v = 0; v < moved.size(); ++v) {
+    const float s = 1.0f + 1e-3f * float(v % 7);
+    moved[v] = {moved[v].x * s, moved[v].y * s, moved[v].z * s};
+  }
+  const nk::MeshView next{moved, m.indices, {}};
+  for (const int threads : {2, 3}) {
+    tbb::task_arena(threads).execute([&] { expect_per_frame_sums_bitwise(m, next, threads); });
+  }
+}
+
+TEST(RangeFaces, ListsForAnotherThreadCountAreLeftUnusedAndChangeNothing) {
+  const nk::Mesh m = damaged_sphere();
+  const nk::Topology topology = nk::Topology::build(m.view());
+  // First used on four threads: listed for that partition.
+  ASSERT_NE(tbb::task_arena(4).execute([&] { return topology.range_faces(); }), nullptr);
+  for (const int threads : {1, 2, 3}) {
+    tbb::task_arena(threads).execute([&] {
+      const BlockBounds bounds = nk::detail::check_indices(m.view());
+      EXPECT_NE(nk::detail::vertex_partition(m.positions.size(), m.indices.size() / 3, bounds),
+                topology.range_faces()->partition);
+      std::vector<nk::Vec3> scratch(m.positions.size()), reused(m.positions.size());
+      const nk::NormalOptions options{.weighting = nk::Weighting::Area};
+      nk::vertex_normals(m.view(), scratch, options);
+      nk::vertex_normals(topology, m.positions, reused, options);
+      expect_bitwise(scratch, reused, "area");
+    });
+  }
+}
+
+}  // namespace

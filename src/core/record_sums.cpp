@@ -39,10 +39,11 @@ struct RangeTarget {
 // How the corners of a face add into the range's records. Inside: every corner is the range's, so
 // none is tested (the common case's loop has no test at all: 6-8% of the call). Tested: a corner
 // adds when the range owns it. Sunk: every corner adds, without a branch, into its record when
-// the range owns it and else into a sink (Sinks) -- for the listed faces of shared blocks
-// (range_faces.hpp), whose corners in the range follow no pattern a branch predictor learns:
-// 5-8% of a reused Topology's call on the 5.2M sphere, 2 threads. In a rescanned shared block the
-// branches measured faster (3-4% of the from-scratch call), so there the corners are Tested.
+// the range owns it and else into a sink (Sinks) -- for the area terms of the listed faces of
+// shared blocks (range_faces.hpp), whose corners in the range follow no pattern a branch
+// predictor learns. Measured on the 5.2M sphere, two threads: the lists with Sunk area corners
+// made a reused Topology's call 5-8% faster; Sunk corners in rescanned blocks made the call from
+// scratch 2-4% slower, and in the batched weightings' groups gained nothing, so those are Tested.
 enum class Corners { Inside, Tested, Sunk };
 
 // The sinks of Corners::Sunk: eight sets of three taken in turn, so that their read-modify-writes

@@ -97,6 +97,11 @@ inline bool block_touches(const BlockBounds& bounds, std::size_t block, std::uin
   return bounds.max_vertex[block] >= first && bounds.min_vertex[block] < end;
 }
 
+// True when block b lies inside [first, end): every vertex it uses is in the range.
+inline bool block_inside(const BlockBounds& bounds, std::size_t block, std::uint32_t first, std::uint32_t end) {
+  return bounds.min_vertex[block] >= first && bounds.max_vertex[block] < end;
+}
+
 // Calls visit(corner, vertex) for every corner whose vertex lies in [first, end), in ascending
 // corner order, skipping blocks that cannot contain one.
 template <typename Visit>

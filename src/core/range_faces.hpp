@@ -46,9 +46,4 @@ struct RangeFacesCache {
   RangeFaces listed;
 };
 
-// Whether block b lies inside [first, end): every vertex it uses is in the range.
-inline bool block_inside(const BlockBounds& bounds, std::size_t b, std::uint32_t first, std::uint32_t end) {
-  return bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end;
-}
-
 }  // namespace nk::detail

@@ -118,7 +118,7 @@ void accumulate_triangles(const MeshView& mesh, const BlockBounds& bounds, float
   for (std::size_t b = 0; b < bounds.block_count(); ++b) {
     if (!block_touches(bounds, b, first, end)) continue;
     const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
-    const bool inside = owns_all || (bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
+    const bool inside = owns_all || block_inside(bounds, b, first, end);
     if constexpr (batch_pays<W>) {
       accumulate_block_batched<W>(mesh.positions.data(), mesh.indices.data(), face_begin, face_end, inside, scale,
                                   first, end, target, degenerate);

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <algorithm>
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -82,6 +84,15 @@ class Writer {
     const char* end = fmt::format_to(text, FMT_COMPILE("{}"), value);
     buffer_.append(text, std::size_t(end - text));
   }
+  // One character (a separator), without the call a one-byte append makes.
+  void put(char c) { buffer_.push_back(c); }
+  // An integer in decimal, by std::to_chars into a local array: through print's runtime format
+  // string an ascii PLY's face lines took three times as long.
+  void integer(std::int64_t value) {
+    char text[24];  // the longest int64, "-9223372036854775808", has 20 characters
+    const char* end = std::to_chars(text, text + sizeof text, value).ptr;
+    buffer_.append(text, std::size_t(end - text));
+  }
   // To the file: written out once the buffer holds `capacity` bytes. In memory: nothing.
   void flush();
   bool failed() const { return failed_; }
@@ -138,6 +149,13 @@ std::optional<Mesh> read_obj_in_chunks(std::string_view bytes, const std::string
 // pieces; the sequential reader's mesh, or nothing when the file is not for this path (colours)
 // or has an error. read_off uses it for large files; tests call it.
 std::optional<Mesh> read_off_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks);
+
+// The parallel read of an ascii PLY body (ply.cpp): the header as usual, the body in `chunks`
+// pieces cut at line ends, on the guess that each line holds one element instance; the
+// sequential reader's mesh, or nothing when the file is binary, the guess fails (a blank line
+// or an instance split over lines inside the body) or it has an error. read_ply uses it for
+// large bodies; tests call it.
+std::optional<Mesh> read_ply_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks);
 
 // Per-format entry points used by read_mesh / write_mesh.
 void write_obj(Writer& out, const Mesh& mesh, const std::filesystem::path& path);

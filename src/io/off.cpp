@@ -630,9 +630,11 @@ void write_off(Writer& file, const Mesh& mesh) {
   });
 
   io::write_items(file, view.face_count(), [&](io::Writer& out, std::size_t face) {
-    out.print("{}", view.face_size(face));
-    for (std::size_t corner = view.face_begin(face); corner < view.face_end(face); ++corner)
-      out.print(" {}", mesh.indices[corner]);
+    out.integer(std::int64_t(view.face_size(face)));
+    for (std::size_t corner = view.face_begin(face); corner < view.face_end(face); ++corner) {
+      out.write(" ");
+      out.integer(mesh.indices[corner]);
+    }
     write_colours(out, face_colours, face);
     out.write("\n");
   });

@@ -28,10 +28,16 @@
 // first read on the guess that every face is a triangle (one memcpy per face); the general
 // per-value reader takes over whenever a guess fails, and it is also the one that reports
 // errors with their exact place.
+//
+// Ascii speed: a body of 16 MB and more is cut at line ends and read on all threads, on the
+// guess that each line holds one instance (read_ascii_body_in_pieces, below); the sequential
+// token reader takes over when the guess fails, and for every error.
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -39,6 +45,8 @@
 #include <string_view>
 #include <type_traits>
 #include <vector>
+
+#include <tbb/parallel_for.h>
 
 #include "io_common.hpp"
 
@@ -570,6 +578,42 @@ struct Place {
   std::string describe() const { return fmt::format("{} {}", element->name, index); }
 };
 
+// One ascii value: the word read as a scalar of `type` (a leading '+' allowed), as both ascii
+// readers (AsciiSource, LineSource) read it. Ok; Unfit: an integer outside the type's range;
+// OutOfRange: beyond what from_chars can represent; NotANumber: anything else.
+enum class WordValue { Ok, Unfit, OutOfRange, NotANumber };
+
+WordValue read_word(std::string_view word, ScalarType type, double& value) {
+  const char* begin = word.data();
+  const char* end = word.data() + word.size();
+  if (begin != end && *begin == '+') ++begin;
+  value = 0;
+  std::from_chars_result result{};
+  if (type == ScalarType::Float32) {
+    float single = 0;
+    result = std::from_chars(begin, end, single);
+    value = single;
+  } else if (type == ScalarType::Float64) {
+    result = std::from_chars(begin, end, value);
+  } else {
+    // Plain digits (indices, list counts, colours: most words of a mesh) are read here, to the
+    // value from_chars gives them, in a fifth of its time.
+    if (end - begin > 0 && end - begin <= 18 && std::all_of(begin, end, [](char c) { return c >= '0' && c <= '9'; })) {
+      std::int64_t integer = 0;
+      for (const char* c = begin; c != end; ++c) integer = 10 * integer + (*c - '0');
+      value = static_cast<double>(integer);
+      return fits(value, type) ? WordValue::Ok : WordValue::Unfit;
+    }
+    std::int64_t integer = 0;
+    result = std::from_chars(begin, end, integer);
+    value = static_cast<double>(integer);
+    if (result.ec == std::errc() && result.ptr == end && !fits(value, type)) return WordValue::Unfit;
+  }
+  if (result.ec == std::errc::result_out_of_range) return WordValue::OutOfRange;
+  if (result.ec != std::errc() || result.ptr != end) return WordValue::NotANumber;
+  return WordValue::Ok;
+}
+
 // ASCII body: whitespace-separated tokens; line breaks are not significant, only counted.
 class AsciiSource {
  public:
@@ -583,31 +627,19 @@ class AsciiSource {
   // The next value of a scalar of `type`, checked against its range.
   double scalar(ScalarType type, const PropertyDeclaration& property) {
     const std::string_view word = token();
-    const char* begin = word.data();
-    const char* end = word.data() + word.size();
-    if (begin != end && *begin == '+') ++begin;
     double value = 0;
-    std::from_chars_result result{};
-    if (type == ScalarType::Float32) {
-      float single = 0;
-      result = std::from_chars(begin, end, single);
-      value = single;
-    } else if (type == ScalarType::Float64) {
-      result = std::from_chars(begin, end, value);
-    } else {
-      std::int64_t integer = 0;
-      result = std::from_chars(begin, end, integer);
-      value = static_cast<double>(integer);
-      if (result.ec == std::errc() && result.ptr == end && !fits(value, type))
+    switch (read_word(word, type, value)) {
+      case WordValue::Ok: break;
+      case WordValue::Unfit:
         fail(fmt::format("{}, property '{}': {} is out of range for {}", place.describe(), property.name, word,
                          type_name(type)));
+      case WordValue::OutOfRange:
+        fail(fmt::format("{}, property '{}': {} is out of range for {}", place.describe(), property.name, quoted(word),
+                         type_name(type)));
+      case WordValue::NotANumber:
+        fail(fmt::format("{}, property '{}': {} is not {}", place.describe(), property.name, quoted(word),
+                         is_integer(type) ? "an integer" : "a number"));
     }
-    if (result.ec == std::errc::result_out_of_range)
-      fail(fmt::format("{}, property '{}': {} is out of range for {}", place.describe(), property.name, quoted(word),
-                       type_name(type)));
-    if (result.ec != std::errc() || result.ptr != end)
-      fail(fmt::format("{}, property '{}': {} is not {}", place.describe(), property.name, quoted(word),
-                       is_integer(type) ? "an integer" : "a number"));
     return value;
   }
 
@@ -727,8 +759,78 @@ void require_finite(float value, const char* what, std::uint64_t vertex, const a
   if (!std::isfinite(value)) source.fail(fmt::format("vertex {}: {} is not finite ({})", vertex, what, value));
 }
 
-// Reads every instance of one element value by value. This is the general path (ascii, lists,
-// mixed types) and the one that reports errors.
+// Where an element's values go: the per-vertex arrays of the mesh (sized beforehand, written by
+// instance), and the arrays that grow -- the mesh's own, or one piece's (read_ply_in_chunks).
+struct ElementSink {
+  Mesh& mesh;
+  std::vector<std::uint32_t>& indices;
+  std::vector<std::uint32_t>& face_offsets;  // one entry per face: the end of its corners in indices
+  std::vector<Property>& columns;            // fill.columns's layout
+};
+
+// The float of the per-vertex arrays that a route other than Indices and Column fills for vertex i.
+float* vertex_float(Mesh& mesh, Target target, std::uint64_t i) {
+  switch (target) {
+    case Target::PositionX: return &mesh.positions[i].x;
+    case Target::PositionY: return &mesh.positions[i].y;
+    case Target::PositionZ: return &mesh.positions[i].z;
+    case Target::NormalX: return &mesh.normals[i].x;
+    case Target::NormalY: return &mesh.normals[i].y;
+    case Target::NormalZ: return &mesh.normals[i].z;
+    case Target::TexcoordU: return &mesh.texcoords[i].x;
+    case Target::TexcoordV: return &mesh.texcoords[i].y;
+    case Target::Indices:
+    case Target::Column: break;
+  }
+  std::abort();  // not a per-vertex route
+}
+
+// Reads instance i of one element, value by value: the general path (ascii, lists, mixed
+// types) and the one that reports errors.
+template <typename Source>
+void read_instance(Source& source, const ElementFill& fill, std::uint64_t i, std::uint32_t vertex_count,
+                   ElementSink& sink) {
+  const ElementDeclaration& element = *fill.declaration;
+  Mesh& mesh = sink.mesh;
+  source.place.index = i;
+  for (std::size_t p = 0; p < element.properties.size(); ++p) {
+    const PropertyDeclaration& property = element.properties[p];
+    const Route& route = fill.routes[p];
+    if (route.target == Target::Indices) {
+      const std::uint64_t count = source.list_count(property);
+      if (count < 3) source.fail(fmt::format("face {} has {} corners; a face needs at least 3", i, count));
+      if (sink.indices.size() + count > std::numeric_limits<std::uint32_t>::max())
+        source.fail("more corners than 32-bit offsets can number");
+      for (std::uint64_t k = 0; k < count; ++k) {
+        const double index = source.scalar(property.type, property);
+        if (index < 0 || index >= vertex_count)
+          source.fail(fmt::format("index {} of face {} is {}, but there are {} vertices", k, i, index, vertex_count));
+        sink.indices.push_back(static_cast<std::uint32_t>(index));
+      }
+      sink.face_offsets.push_back(static_cast<std::uint32_t>(sink.indices.size()));
+      continue;
+    }
+    if (route.target == Target::Column) {
+      Property& column = sink.columns[route.column];
+      if (!property.is_list) {
+        column.values.push_back(source.scalar(property.type, property));
+        continue;
+      }
+      const std::uint64_t count = source.list_count(property);
+      if (column.values.size() + count > std::numeric_limits<std::uint32_t>::max())
+        source.fail(fmt::format("list property '{}' holds more values than 32-bit offsets can number", property.name));
+      for (std::uint64_t k = 0; k < count; ++k) column.values.push_back(source.scalar(property.type, property));
+      column.list_offsets.push_back(static_cast<std::uint32_t>(column.values.size()));
+      continue;
+    }
+    // What is left is a per-vertex float, named as its property ("x", "nx", "u", ...).
+    const auto value = static_cast<float>(source.scalar(property.type, property));
+    require_finite(value, property.name.c_str(), i, source);
+    *vertex_float(mesh, route.target, i) = value;
+  }
+}
+
+// Reads every instance of one element into the mesh (face_offsets starts with its 0).
 template <typename Source>
 void read_element_values(Source& source, ElementFill& fill, Mesh& mesh, std::uint32_t vertex_count,
                          std::vector<std::uint32_t>& face_offsets) {
@@ -736,77 +838,8 @@ void read_element_values(Source& source, ElementFill& fill, Mesh& mesh, std::uin
   source.place = {&element, 0};
   if (element.properties.empty()) return;  // nothing to read, however many are declared
   if (fill.kind == ElementFill::Kind::Face) mesh.indices.reserve(3 * element.count);
-  for (std::uint64_t i = 0; i < element.count; ++i) {
-    source.place.index = i;
-    for (std::size_t p = 0; p < element.properties.size(); ++p) {
-      const PropertyDeclaration& property = element.properties[p];
-      const Route& route = fill.routes[p];
-      if (route.target == Target::Indices) {
-        const std::uint64_t count = source.list_count(property);
-        if (count < 3) source.fail(fmt::format("face {} has {} corners; a face needs at least 3", i, count));
-        if (mesh.indices.size() + count > std::numeric_limits<std::uint32_t>::max())
-          source.fail("more corners than 32-bit offsets can number");
-        for (std::uint64_t k = 0; k < count; ++k) {
-          const double index = source.scalar(property.type, property);
-          if (index < 0 || index >= vertex_count)
-            source.fail(fmt::format("index {} of face {} is {}, but there are {} vertices", k, i, index, vertex_count));
-          mesh.indices.push_back(static_cast<std::uint32_t>(index));
-        }
-        face_offsets.push_back(static_cast<std::uint32_t>(mesh.indices.size()));
-        continue;
-      }
-      if (route.target == Target::Column) {
-        Property& column = fill.columns[route.column];
-        if (!property.is_list) {
-          column.values.push_back(source.scalar(property.type, property));
-          continue;
-        }
-        const std::uint64_t count = source.list_count(property);
-        if (column.values.size() + count > std::numeric_limits<std::uint32_t>::max())
-          source.fail(
-              fmt::format("list property '{}' holds more values than 32-bit offsets can number", property.name));
-        for (std::uint64_t k = 0; k < count; ++k) column.values.push_back(source.scalar(property.type, property));
-        column.list_offsets.push_back(static_cast<std::uint32_t>(column.values.size()));
-        continue;
-      }
-      const auto value = static_cast<float>(source.scalar(property.type, property));
-      switch (route.target) {
-        case Target::PositionX:
-          require_finite(value, "x", i, source);
-          mesh.positions[i].x = value;
-          break;
-        case Target::PositionY:
-          require_finite(value, "y", i, source);
-          mesh.positions[i].y = value;
-          break;
-        case Target::PositionZ:
-          require_finite(value, "z", i, source);
-          mesh.positions[i].z = value;
-          break;
-        case Target::NormalX:
-          require_finite(value, "nx", i, source);
-          mesh.normals[i].x = value;
-          break;
-        case Target::NormalY:
-          require_finite(value, "ny", i, source);
-          mesh.normals[i].y = value;
-          break;
-        case Target::NormalZ:
-          require_finite(value, "nz", i, source);
-          mesh.normals[i].z = value;
-          break;
-        case Target::TexcoordU:
-          require_finite(value, property.name.c_str(), i, source);
-          mesh.texcoords[i].x = value;
-          break;
-        case Target::TexcoordV:
-          require_finite(value, property.name.c_str(), i, source);
-          mesh.texcoords[i].y = value;
-          break;
-        default: break;
-      }
-    }
-  }
+  ElementSink sink{mesh, mesh.indices, face_offsets, fill.columns};
+  for (std::uint64_t i = 0; i < element.count; ++i) read_instance(source, fill, i, vertex_count, sink);
 }
 
 // Fast path for a binary element of scalars only: a fixed stride, read column by column.
@@ -1031,17 +1064,260 @@ void read_body(Source& source, const Header& header, Mesh& mesh) {
   source.expect_end();
 }
 
+// --- the body in parallel (ascii) ---------------------------------------------------------
+//
+// An ascii body is a token stream in which line breaks mean nothing, but writers put one
+// instance on each line. On that guess, line l of the body (from 0) holds instance l of the
+// elements in order (elements without properties take no line), so the body can be cut into
+// pieces at line ends and the pieces read at once, each knowing its first line from the line
+// counts of those before it. Every line must then hold exactly one instance's values and the
+// lines after the last instance none: that is the same token stream, so the same mesh. Anything
+// else -- a blank line or a comment inside the body, an instance split over lines, any error --
+// declines, and read_ply reads the body sequentially, which also names the line of an error.
+
+// What the parallel read throws to decline.
+struct Declined {};
+
+// One piece of an ascii body: tokens are taken from the current line only.
+class LineSource {
+ public:
+  explicit LineSource(std::string_view piece) : bytes_(piece) {}
+
+  Place place;
+
+  [[noreturn]] void fail(const std::string&) const { throw Declined{}; }
+
+  // Starts the next line; false at the end of the piece.
+  bool begin_line() {
+    if (position_ >= bytes_.size()) return false;
+    const void* newline = std::memchr(bytes_.data() + position_, '\n', bytes_.size() - position_);
+    line_end_ = newline ? std::size_t(static_cast<const char*>(newline) - bytes_.data()) : bytes_.size();
+    return true;
+  }
+
+  // Ends the current line, on which only whitespace may be left.
+  void end_line() {
+    skip_space();
+    if (position_ < line_end_) fail({});
+    position_ = line_end_ + 1;
+  }
+
+  void skip_lines(std::size_t count) {
+    for (std::size_t k = 0; k < count; ++k) {
+      if (!begin_line()) fail({});
+      position_ = line_end_ + 1;
+    }
+  }
+
+  double scalar(ScalarType type, const PropertyDeclaration&) {
+    double value = 0;
+    if (read_word(token(), type, value) != WordValue::Ok) fail({});
+    return value;
+  }
+
+  std::uint64_t list_count(const PropertyDeclaration& property) {
+    const double count = scalar(property.count_type, property);
+    // Each item takes at least two bytes of the line (a digit and a separator).
+    if (count < 0 || count > double(line_end_ - position_) / 2 + 1) fail({});
+    return static_cast<std::uint64_t>(count);
+  }
+
+ private:
+  void skip_space() {
+    while (position_ < line_end_ && is_space(bytes_[position_])) ++position_;
+  }
+
+  std::string_view token() {
+    skip_space();
+    if (position_ >= line_end_) fail({});
+    const std::size_t begin = position_;
+    while (position_ < line_end_ && !is_space(bytes_[position_])) ++position_;
+    return bytes_.substr(begin, position_ - begin);
+  }
+
+  std::string_view bytes_;
+  std::size_t position_ = 0;
+  std::size_t line_end_ = 0;
+};
+
+// The lines of a piece: its line ends, and a last line without one.
+std::size_t line_count(std::string_view piece) {
+  return std::size_t(std::count(piece.begin(), piece.end(), '\n')) + (!piece.empty() && piece.back() != '\n');
+}
+
+// The body cut into pieces at line ends, and the body line each piece starts with
+// (first_line[p]; first_line.back() is the body's line count).
+struct BodyPieces {
+  std::vector<std::string_view> pieces;
+  std::vector<std::size_t> first_line;
+
+  // The pieces holding some of the lines [first, end) (none when the range is empty).
+  std::pair<std::size_t, std::size_t> covering(std::size_t first, std::size_t end) const {
+    if (first >= end) return {0, 0};
+    const auto begin = std::upper_bound(first_line.begin(), first_line.end() - 1, first) - first_line.begin() - 1;
+    const auto stop = std::lower_bound(first_line.begin(), first_line.end() - 1, end) - first_line.begin();
+    return {std::size_t(begin), std::size_t(stop)};
+  }
+};
+
+BodyPieces cut_body(std::string_view body, std::size_t chunks) {
+  BodyPieces cut;
+  cut.pieces = io::cut_at_lines(body, chunks);
+  std::vector<std::size_t> lines(cut.pieces.size());
+  tbb::parallel_for(std::size_t(0), cut.pieces.size(), [&](std::size_t p) { lines[p] = line_count(cut.pieces[p]); });
+  cut.first_line.assign(cut.pieces.size() + 1, 0);
+  for (std::size_t p = 0; p < cut.pieces.size(); ++p) cut.first_line[p + 1] = cut.first_line[p] + lines[p];
+  return cut;
+}
+
+// What one piece read of an element: what grows, as in ElementSink, relative to the piece.
+struct PiecePart {
+  std::vector<std::uint32_t> indices, face_offsets;
+  std::vector<Property> columns;
+};
+
+// Appends the parts, in order, to the element's arrays; false when the corners or list values
+// outgrow 32-bit offsets (the sequential reader reports it).
+bool append_parts(std::vector<PiecePart>& parts, ElementFill& fill, Mesh& mesh,
+                  std::vector<std::uint32_t>& face_offsets) {
+  constexpr std::size_t most = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::size_t> corner_base(parts.size() + 1, mesh.indices.size()), face_base(parts.size() + 1, 0);
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    corner_base[k + 1] = corner_base[k] + parts[k].indices.size();
+    face_base[k + 1] = face_base[k] + parts[k].face_offsets.size();
+  }
+  if (corner_base.back() > most) return false;
+  if (fill.kind == ElementFill::Kind::Face) {
+    mesh.indices.resize(corner_base.back());
+    face_offsets.resize(1 + face_base.back());
+    tbb::parallel_for(std::size_t(0), parts.size(), [&](std::size_t k) {
+      std::copy(parts[k].indices.begin(), parts[k].indices.end(), mesh.indices.begin() + corner_base[k]);
+      for (std::size_t j = 0; j < parts[k].face_offsets.size(); ++j)
+        face_offsets[1 + face_base[k] + j] = std::uint32_t(corner_base[k] + parts[k].face_offsets[j]);
+    });
+  }
+  for (std::size_t c = 0; c < fill.columns.size(); ++c) {
+    Property& column = fill.columns[c];
+    for (PiecePart& part : parts) {
+      const std::size_t base = column.values.size();
+      if (base + part.columns[c].values.size() > most) return false;
+      column.values.insert(column.values.end(), part.columns[c].values.begin(), part.columns[c].values.end());
+      for (const std::uint32_t offset : part.columns[c].list_offsets)
+        column.list_offsets.push_back(std::uint32_t(base + offset));
+    }
+  }
+  return true;
+}
+
+// A face element of only its index list, read on the guess that every face is a triangle:
+// straight into mesh.indices, three per line, without the pieces' own arrays (on the 5.2 M
+// sphere those took a fifth of the read, in growing and copying them). False, keeping nothing,
+// when a face is not a triangle; throws Declined on an error.
+bool read_triangle_lines(const BodyPieces& cut, std::size_t first, const ElementFill& fill, Mesh& mesh,
+                         std::uint32_t vertex_count) {
+  const ElementDeclaration& element = *fill.declaration;
+  const PropertyDeclaration& list = element.properties[0];
+  const std::size_t end = first + element.count;
+  mesh.indices.resize(3 * element.count);
+  std::atomic<bool> triangles{true};
+  const auto [p0, p1] = cut.covering(first, end);
+  tbb::parallel_for(p0, p1, [&](std::size_t p) {
+    const std::size_t from = std::max(first, cut.first_line[p]), to = std::min(end, cut.first_line[p + 1]);
+    LineSource source(cut.pieces[p]);
+    source.skip_lines(from - cut.first_line[p]);
+    std::uint32_t* corner = mesh.indices.data() + 3 * (from - first);
+    for (std::size_t line = from; line < to && triangles.load(std::memory_order_relaxed); ++line) {
+      if (!source.begin_line()) source.fail({});
+      if (source.list_count(list) != 3) {
+        triangles = false;
+        return;
+      }
+      for (int k = 0; k < 3; ++k) {
+        const double index = source.scalar(list.type, list);
+        if (!(index >= 0 && index < vertex_count)) source.fail({});
+        *corner++ = static_cast<std::uint32_t>(index);
+      }
+      source.end_line();
+    }
+  });
+  if (!triangles) mesh.indices.clear();
+  return triangles;
+}
+
+// Reads instances [0, count) of one element from body lines [first, first + count), piece by
+// piece in parallel (throws Declined).
+bool read_element_lines(const BodyPieces& cut, std::size_t first, ElementFill& fill, Mesh& mesh,
+                        std::uint32_t vertex_count, std::vector<std::uint32_t>& face_offsets) {
+  const ElementDeclaration& element = *fill.declaration;
+  const std::size_t end = first + element.count;
+  const std::pair<std::size_t, std::size_t> pieces = cut.covering(first, end);
+  const std::size_t p0 = pieces.first, p1 = pieces.second;
+  std::vector<PiecePart> parts(p1 - p0);
+  tbb::parallel_for(p0, p1, [&](std::size_t p) {
+    PiecePart& part = parts[p - p0];
+    for (const Property& column : fill.columns)
+      part.columns.push_back({column.name, column.type, column.is_list, column.list_count_type, {}, {}});
+    const std::size_t from = std::max(first, cut.first_line[p]), to = std::min(end, cut.first_line[p + 1]);
+    if (fill.kind == ElementFill::Kind::Face) part.indices.reserve(3 * (to - from));
+    LineSource source(cut.pieces[p]);
+    source.place = {&element, 0};
+    source.skip_lines(from - cut.first_line[p]);
+    ElementSink sink{mesh, part.indices, part.face_offsets, part.columns};
+    for (std::size_t line = from; line < to; ++line) {
+      if (!source.begin_line()) source.fail({});
+      read_instance(source, fill, line - first, vertex_count, sink);
+      source.end_line();
+    }
+  });
+  return append_parts(parts, fill, mesh, face_offsets);
+}
+
+// The whole ascii body read in pieces; false (the mesh then unusable) when declined.
+bool read_ascii_body_in_pieces(std::string_view bytes, const Header& header, Mesh& mesh, std::size_t chunks) {
+  const BodyPieces cut = cut_body(bytes.substr(header.body_offset), chunks);
+  const std::size_t lines = cut.first_line.back();
+  std::uint32_t vertex_count = 0;
+  for (const ElementDeclaration& element : header.elements)
+    if (element.name == "vertex") vertex_count = static_cast<std::uint32_t>(element.count);
+  try {
+    std::size_t line = 0;  // the first line of the next element
+    for (const ElementDeclaration& element : header.elements) {
+      ElementFill fill = make_fill(element, mesh);
+      std::vector<std::uint32_t> face_offsets;
+      if (fill.kind == ElementFill::Kind::Face) face_offsets.push_back(0);
+      if (!element.properties.empty() && element.count > 0) {
+        if (element.count > lines - line) return false;
+        // (face_offsets left at {0}: finish_element keeps no offsets for triangles)
+        const bool only_triangles = fill.kind == ElementFill::Kind::Face && element.properties.size() == 1 &&
+                                    fill.routes[0].target == Target::Indices &&
+                                    element.count <= std::numeric_limits<std::uint32_t>::max() / 3 &&
+                                    read_triangle_lines(cut, line, fill, mesh, vertex_count);
+        if (!only_triangles && !read_element_lines(cut, line, fill, mesh, vertex_count, face_offsets)) return false;
+        line += element.count;
+      }
+      finish_element(fill, mesh, face_offsets);
+    }
+    // The lines after the last instance: blank.
+    const auto [p0, p1] = cut.covering(line, lines);
+    tbb::parallel_for(p0, p1, [&](std::size_t p) {
+      LineSource source(cut.pieces[p]);
+      source.skip_lines(std::max(line, cut.first_line[p]) - cut.first_line[p]);
+      while (source.begin_line()) source.end_line();
+    });
+  } catch (const Declined&) {
+    return false;
+  }
+  return true;
+}
+
 std::vector<Property> layout_of(const ElementDeclaration& element) {
   std::vector<Property> layout;
   for (const PropertyDeclaration& property : element.properties) layout.push_back(empty_property(property));
   return layout;
 }
 
-}  // namespace
-
-Mesh read_ply(std::string_view bytes, const std::string& name) {
-  const Header header = HeaderReader(bytes, name).read();
-  check_header(header, bytes.size(), name);
+// The mesh as the header describes it, before the body is read.
+Mesh mesh_of_header(const Header& header) {
   Mesh mesh;
   mesh.comments = header.comments;
   mesh.obj_info = header.obj_info;
@@ -1051,15 +1327,46 @@ Mesh read_ply(std::string_view bytes, const std::string& name) {
     if (element.name == "vertex") mesh.ply_vertex_layout = layout_of(element);
     if (element.name == "face") mesh.ply_face_layout = layout_of(element);
   }
-  if (header.encoding == Encoding::Ascii) {
-    AsciiSource source(bytes, header.body_offset, header.body_line, name);
-    read_body(source, header, mesh);
-  } else {
-    BinarySource source(bytes, header.body_offset, needs_swap(header.encoding), name);
-    read_body(source, header, mesh);
-  }
   return mesh;
 }
+
+}  // namespace
+
+Mesh read_ply(std::string_view bytes, const std::string& name) {
+  const Header header = HeaderReader(bytes, name).read();
+  check_header(header, bytes.size(), name);
+  if (header.encoding == Encoding::Ascii) {
+    if (const std::size_t chunks = io::parallel_chunks_for(bytes.size() - header.body_offset)) {
+      Mesh mesh = mesh_of_header(header);
+      if (read_ascii_body_in_pieces(bytes, header, mesh, chunks)) return mesh;
+    }
+    Mesh mesh = mesh_of_header(header);
+    AsciiSource source(bytes, header.body_offset, header.body_line, name);
+    read_body(source, header, mesh);
+    return mesh;
+  }
+  Mesh mesh = mesh_of_header(header);
+  BinarySource source(bytes, header.body_offset, needs_swap(header.encoding), name);
+  read_body(source, header, mesh);
+  return mesh;
+}
+
+namespace io {
+
+std::optional<Mesh> read_ply_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks) {
+  try {
+    const Header header = HeaderReader(bytes, name).read();
+    check_header(header, bytes.size(), name);
+    if (header.encoding != Encoding::Ascii) return std::nullopt;
+    Mesh mesh = mesh_of_header(header);
+    if (!read_ascii_body_in_pieces(bytes, header, mesh, std::max<std::size_t>(1, chunks))) return std::nullopt;
+    return mesh;
+  } catch (const Error&) {
+    return std::nullopt;  // a header error: the sequential reader reports it
+  }
+}
+
+}  // namespace io
 
 // ==========================================================================================
 // Writing
@@ -1454,14 +1761,14 @@ void write_ascii_value(io::Writer& out, double value, ScalarType type) {
   else if (type == ScalarType::Float64)
     out.print("{}", value);
   else
-    out.print("{}", static_cast<std::int64_t>(value));
+    out.integer(static_cast<std::int64_t>(value));
 }
 
 void write_ascii_element(io::Writer& file, const Mesh& mesh, const OutputElement& element) {
   io::write_items(file, element.count, [&](io::Writer& out, std::size_t i) {
     bool first = true;
     auto separate = [&] {
-      if (!first) out.write(" ");
+      if (!first) out.put(' ');
       first = false;
     };
     for (const OutputColumn& column : element.columns) {
@@ -1472,13 +1779,13 @@ void write_ascii_element(io::Writer& file, const Mesh& mesh, const OutputElement
       }
       const auto [begin, end] = list_range(mesh, column, i);
       separate();
-      out.print("{}", end - begin);
+      out.integer(std::int64_t(end - begin));
       for (std::size_t k = begin; k < end; ++k) {
-        out.write(" ");
+        out.put(' ');
         write_ascii_value(out, list_item(mesh, column, k), column.type);
       }
     }
-    out.write("\n");
+    out.put('\n');
   });
 }
 

@@ -1,15 +1,18 @@
-// Parallel text I/O (src/io): OBJ read in chunks gives the mesh, or the error, that the
-// sequential reader gives; io::write_items writes the text one thread would write.
+// Parallel text I/O (src/io): OBJ, OFF and ascii PLY read in chunks give the mesh, or the
+// error, that the sequential reader gives; io::write_items writes the text one thread would write.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+
+#include <tbb/global_control.h>
 
 #include "../../src/io/io_common.hpp"
 #include "normalkit/error.hpp"
@@ -249,6 +252,202 @@ TEST(OffInChunks, ColoursAndErrorsAreLeftToTheSequentialReader) {
   EXPECT_NO_THROW(read_off(declined[0], "t.off"));  // colours are fine, just not parallel
   EXPECT_NO_THROW(read_off(declined[1], "t.off"));
   for (std::size_t k = 2; k < std::size(declined); ++k) EXPECT_THROW(read_off(declined[k], "t.off"), Error) << k;
+}
+
+// Every field the PLY reader fills.
+void expect_same_ply_mesh(const Mesh& a, const Mesh& b) {
+  expect_same_off_mesh(a, b);
+  EXPECT_EQ(a.obj_info, b.obj_info);
+  EXPECT_EQ(a.source_encoding, b.source_encoding);
+  EXPECT_EQ(a.ply_element_order, b.ply_element_order);
+  auto same_columns = [](const std::vector<Property>& x, const std::vector<Property>& y) {
+    ASSERT_EQ(x.size(), y.size());
+    for (std::size_t p = 0; p < x.size(); ++p) {
+      EXPECT_EQ(x[p].name, y[p].name);
+      EXPECT_EQ(x[p].type, y[p].type);
+      EXPECT_EQ(x[p].values, y[p].values) << x[p].name;
+      EXPECT_EQ(x[p].list_offsets, y[p].list_offsets) << x[p].name;
+    }
+  };
+  same_columns(a.vertex_properties, b.vertex_properties);
+  same_columns(a.face_properties, b.face_properties);
+  ASSERT_EQ(a.extra_elements.size(), b.extra_elements.size());
+  for (std::size_t e = 0; e < a.extra_elements.size(); ++e) {
+    EXPECT_EQ(a.extra_elements[e].count, b.extra_elements[e].count);
+    same_columns(a.extra_elements[e].properties, b.extra_elements[e].properties);
+  }
+}
+
+struct PlyStyle {
+  bool normals = false, colours = false, quads = false, face_data = false, edges = false, crlf = false;
+  int subdivisions = 5;
+};
+
+// An ascii PLY file of an icosphere, one instance per line as writers put them, with what
+// `style` asks for: normals, uchar colours, every ninth face a quad, a face property and a
+// list of the face's own, an edge element after the faces, CRLF line ends. Lines end in a
+// space now and then, numbers carry a '+' now and then, and blank lines follow the body.
+std::string ply_text(const PlyStyle& style) {
+  const Mesh sphere = icosphere(style.subdivisions);
+  const char* eol = style.crlf ? "\r\n" : "\n";
+  std::ostringstream out;
+  out << "ply" << eol << "format ascii 1.0" << eol << "comment parallel test" << eol;
+  out << "element vertex " << sphere.vertex_count() << eol << "property float x" << eol << "property float y" << eol
+      << "property float z" << eol;
+  if (style.normals) out << "property float nx" << eol << "property float ny" << eol << "property float nz" << eol;
+  if (style.colours) out << "property uchar red" << eol << "property uchar green" << eol;
+  out << "element face " << sphere.face_count() << eol << "property list uchar int vertex_indices" << eol;
+  if (style.face_data) out << "property int flag" << eol << "property list uchar float weights" << eol;
+  const std::size_t edges = style.edges ? 1000 : 0;
+  if (style.edges)
+    out << "element edge " << edges << eol << "property int vertex1" << eol << "property int vertex2" << eol;
+  out << "end_header" << eol;
+  for (std::size_t v = 0; v < sphere.vertex_count(); ++v) {
+    const Vec3& p = sphere.positions[v];
+    out << (v % 101 == 0 ? "+" : "") << p.x << ' ' << p.y << '\t' << p.z;
+    if (style.normals) out << ' ' << p.x << ' ' << p.y << ' ' << p.z;
+    if (style.colours) out << ' ' << v % 256 << ' ' << (v * 7) % 256;
+    out << (v % 13 == 0 ? " " : "") << eol;
+  }
+  for (std::size_t f = 0; f < sphere.face_count(); ++f) {
+    const std::uint32_t* i = sphere.indices.data() + 3 * f;
+    if (style.quads && f % 9 == 0)
+      out << "4 " << i[0] << ' ' << i[1] << ' ' << i[2] << ' ' << (i[0] == 0 ? 1 : 0);
+    else
+      out << "3 " << i[0] << ' ' << i[1] << ' ' << i[2];
+    if (style.face_data) {
+      out << ' ' << f % 5 << ' ' << f % 3;
+      for (std::size_t k = 0; k < f % 3; ++k) out << ' ' << 0.5f * float(k);
+    }
+    out << eol;
+  }
+  for (std::size_t e = 0; e < edges; ++e) out << e << " +" << e + 1 << eol;
+  out << eol << "  " << eol;
+  return out.str();
+}
+
+std::optional<Mesh> ply_in_chunks(const std::string& text, std::size_t chunks = 13) {
+  return io::read_ply_in_chunks(text, "t.ply", chunks);
+}
+
+TEST(PlyInChunks, EveryLayoutGivesTheSequentialMesh) {
+  for (int variant = 0; variant < 64; ++variant) {
+    PlyStyle style;
+    style.normals = variant & 1, style.colours = variant & 2, style.quads = variant & 4;
+    style.face_data = variant & 8, style.edges = variant & 16, style.crlf = variant & 32;
+    style.subdivisions = 4;
+    const std::string text = ply_text(style);
+    const Mesh expected = read_ply(text, "t.ply");  // a few MB: read on one thread
+    ASSERT_EQ(expected.face_count(), 5120u);
+    EXPECT_EQ(expected.face_offsets.empty(), !style.quads);
+    EXPECT_EQ(expected.vertex_properties.size(), style.colours ? 2u : 0u);
+    EXPECT_EQ(expected.face_properties.size(), style.face_data ? 2u : 0u);
+    EXPECT_EQ(expected.extra_elements.size(), style.edges ? 1u : 0u);
+    for (std::size_t chunks : {1, 2, 13, 64}) {
+      SCOPED_TRACE(testing::Message() << "variant " << variant << " chunks " << chunks);
+      const std::optional<Mesh> parallel = ply_in_chunks(text, chunks);
+      ASSERT_TRUE(parallel.has_value());
+      expect_same_ply_mesh(*parallel, expected);
+    }
+  }
+}
+
+// Bodies that do not hold one instance per line, binary files and errors are declined; read_ply
+// then reads them sequentially: the same mesh as one instance per line, or the error at its line.
+TEST(PlyInChunks, OtherLayoutsAndErrorsAreLeftToTheSequentialReader) {
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  ASSERT_TRUE(ply_in_chunks(header + body, 2).has_value());
+  const Mesh triangle = read_ply(header + body, "t.ply");
+  const std::string other_layouts[] = {
+      header + "\n" + body,                         // a blank line first
+      header + "0 0 0\n1 0 0\n\n0 1 0\n3 0 1 2\n",  // a blank line inside
+      header + "0 0 0 1 0 0\n0 1 0\n3 0 1 2\n",     // two instances on one line
+      header + "0 0\n0\n1 0 0\n0 1 0\n3 0 1\n2\n",  // instances split over lines
+      header + "0 0 0\r1 0 0\r0 1 0\r3 0 1 2\r",    // old Mac line ends
+  };
+  for (std::size_t k = 0; k < std::size(other_layouts); ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_FALSE(ply_in_chunks(other_layouts[k], 3).has_value());
+    const Mesh mesh = read_ply(other_layouts[k], "t.ply");
+    EXPECT_EQ(mesh.positions, triangle.positions);
+    EXPECT_EQ(mesh.indices, triangle.indices);
+  }
+  struct Bad {
+    std::string text, error;
+  };
+  const Bad errors[] = {
+      {header + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "t.ply:13: index 2 of face 0 is 3, but there are 3 vertices"},
+      {header + "0 0 0\n1 x 0\n0 1 0\n3 0 1 2\n", "t.ply:11: vertex 1, property 'y': 'x' is not a number"},
+      {header + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n", "t.ply:13: face 0 has 2 corners; a face needs at least 3"},
+      {header + "0 0 0\n1 0 nan\n0 1 0\n3 0 1 2\n", "t.ply:11: vertex 1: z is not finite (nan)"},
+      {header + "0.0000 0.0000 0.0000\n1 0 0\n0 1 0\n", "t.ply:13: file ends inside face 0 of 1"},
+      {header + body + "3 0 1 2\n", "t.ply:14: unexpected data after the last element: '3'"},
+      {header + "0 0 0\n1 0 0\n0 1 0\n3 0 1 -2\n", "t.ply:13: index 2 of face 0 is -2, but there are 3 vertices"},
+      {header + "0 0 0\n1 0 0\n0 1 0\n3 0 1 99999999999\n",
+       "t.ply:13: face 0, property 'vertex_indices': 99999999999 is out of range for int"},
+  };
+  for (const Bad& bad : errors) {
+    SCOPED_TRACE(bad.error);
+    EXPECT_FALSE(ply_in_chunks(bad.text, 2).has_value());
+    try {
+      read_ply(bad.text, "t.ply");
+      ADD_FAILURE() << "no error";
+    } catch (const Error& error) {
+      EXPECT_EQ(std::string(error.what()), bad.error);
+    }
+  }
+  EXPECT_FALSE(ply_in_chunks("ply\nformat ascii 1.0\nelement vertex x\nend_header\n").has_value());  // header
+  Mesh binary = read_ply(header + body, "t.ply");
+  binary.source_encoding = "binary_little_endian";
+  const std::filesystem::path path = test::temp_dir("ply_in_chunks") / "binary.ply";
+  write_mesh(path, binary);
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  EXPECT_FALSE(ply_in_chunks(bytes.str()).has_value());
+}
+
+// A body large enough for read_ply to cut up itself (16 MB and more, two threads): the same mesh
+// as on one thread, where it reads sequentially, and an error in the middle named at its line.
+TEST(PlyInChunks, ReadPlyCutsUpLargeBodiesItself) {
+  PlyStyle style;
+  style.normals = true, style.colours = true, style.subdivisions = 7;
+  std::string text = ply_text(style);
+  ASSERT_GT(text.size(), std::size_t(16) << 20);
+  ASSERT_TRUE(io::read_ply_in_chunks(text, "big.ply", 16).has_value());  // what read_ply does with it
+  const Mesh parallel = read_ply(text, "big.ply");
+  Mesh sequential;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    sequential = read_ply(text, "big.ply");
+  }
+  EXPECT_EQ(parallel.face_count(), 327680u);
+  expect_same_ply_mesh(parallel, sequential);
+  // Vertex 100,000's y, on line 100,001 after the header's 15.
+  const std::size_t body = text.find("end_header\n") + 11;
+  ASSERT_EQ(std::count(text.begin(), text.begin() + body, '\n'), 15);
+  std::size_t line_start = body;
+  for (int vertex = 0; vertex < 100000; ++vertex) line_start = text.find('\n', line_start) + 1;
+  text[text.find(' ', line_start) + 1] = 'q';
+  try {
+    read_ply(text, "big.ply");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& error) {
+    EXPECT_EQ(std::string(error.what()).substr(0, 45), "big.ply:100016: vertex 100000, property 'y': ");
+  }
+}
+
+TEST(Writer, IntegersAsDecimalText) {
+  io::Writer out;
+  for (const std::int64_t value : {std::int64_t(0), std::int64_t(7), std::int64_t(-42), std::int64_t(4294967295),
+                                   std::numeric_limits<std::int64_t>::min()}) {
+    out.integer(value);
+    out.put(' ');
+  }
+  EXPECT_EQ(out.text(), "0 7 -42 4294967295 -9223372036854775808 ");
 }
 
 TEST(CutAtLines, PiecesEndAtLineEndsAndCoverTheText) {

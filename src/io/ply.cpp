@@ -1209,36 +1209,45 @@ bool append_parts(std::vector<PiecePart>& parts, ElementFill& fill, Mesh& mesh,
   return true;
 }
 
+// Calls read(k, source, line) for each body line in [first, end), piece by piece in parallel
+// (k: the piece's place among those covering the lines), source at the start of the line; the
+// line must then be over (LineSource::end_line). read returns false to stop its piece.
+template <typename Read>
+void for_body_lines(const BodyPieces& cut, std::size_t first, std::size_t end, const Read& read) {
+  const std::pair<std::size_t, std::size_t> pieces = cut.covering(first, end);
+  const std::size_t p0 = pieces.first;
+  tbb::parallel_for(p0, pieces.second, [&](std::size_t p) {
+    const std::size_t from = std::max(first, cut.first_line[p]), to = std::min(end, cut.first_line[p + 1]);
+    LineSource source(cut.pieces[p]);
+    source.skip_lines(from - cut.first_line[p]);
+    for (std::size_t line = from; line < to; ++line) {
+      if (!source.begin_line()) source.fail({});
+      if (!read(p - p0, source, line)) return;
+      source.end_line();
+    }
+  });
+}
+
 // A face element of only its index list, read on the guess that every face is a triangle:
 // straight into mesh.indices, three per line, without the pieces' own arrays (on the 5.2 M
 // sphere those took a fifth of the read, in growing and copying them). False, keeping nothing,
 // when a face is not a triangle; throws Declined on an error.
 bool read_triangle_lines(const BodyPieces& cut, std::size_t first, const ElementFill& fill, Mesh& mesh,
                          std::uint32_t vertex_count) {
-  const ElementDeclaration& element = *fill.declaration;
-  const PropertyDeclaration& list = element.properties[0];
-  const std::size_t end = first + element.count;
-  mesh.indices.resize(3 * element.count);
+  const PropertyDeclaration& list = fill.declaration->properties[0];
+  mesh.indices.resize(3 * fill.declaration->count);
   std::atomic<bool> triangles{true};
-  const auto [p0, p1] = cut.covering(first, end);
-  tbb::parallel_for(p0, p1, [&](std::size_t p) {
-    const std::size_t from = std::max(first, cut.first_line[p]), to = std::min(end, cut.first_line[p + 1]);
-    LineSource source(cut.pieces[p]);
-    source.skip_lines(from - cut.first_line[p]);
-    std::uint32_t* corner = mesh.indices.data() + 3 * (from - first);
-    for (std::size_t line = from; line < to && triangles.load(std::memory_order_relaxed); ++line) {
-      if (!source.begin_line()) source.fail({});
-      if (source.list_count(list) != 3) {
-        triangles = false;
-        return;
-      }
-      for (int k = 0; k < 3; ++k) {
-        const double index = source.scalar(list.type, list);
-        if (!(index >= 0 && index < vertex_count)) source.fail({});
-        *corner++ = static_cast<std::uint32_t>(index);
-      }
-      source.end_line();
+  for_body_lines(cut, first, first + fill.declaration->count, [&](std::size_t, LineSource& source, std::size_t line) {
+    if (!triangles.load(std::memory_order_relaxed) || source.list_count(list) != 3) {
+      triangles = false;
+      return false;
     }
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double index = source.scalar(list.type, list);
+      if (!(index >= 0 && index < vertex_count)) source.fail({});
+      mesh.indices[3 * (line - first) + k] = static_cast<std::uint32_t>(index);
+    }
+    return true;
   });
   if (!triangles) mesh.indices.clear();
   return triangles;
@@ -1248,26 +1257,18 @@ bool read_triangle_lines(const BodyPieces& cut, std::size_t first, const Element
 // piece in parallel (throws Declined).
 bool read_element_lines(const BodyPieces& cut, std::size_t first, ElementFill& fill, Mesh& mesh,
                         std::uint32_t vertex_count, std::vector<std::uint32_t>& face_offsets) {
-  const ElementDeclaration& element = *fill.declaration;
-  const std::size_t end = first + element.count;
+  const std::size_t end = first + fill.declaration->count;
   const std::pair<std::size_t, std::size_t> pieces = cut.covering(first, end);
-  const std::size_t p0 = pieces.first, p1 = pieces.second;
-  std::vector<PiecePart> parts(p1 - p0);
-  tbb::parallel_for(p0, p1, [&](std::size_t p) {
-    PiecePart& part = parts[p - p0];
+  std::vector<PiecePart> parts(pieces.second - pieces.first);
+  for (PiecePart& part : parts)
     for (const Property& column : fill.columns)
       part.columns.push_back({column.name, column.type, column.is_list, column.list_count_type, {}, {}});
-    const std::size_t from = std::max(first, cut.first_line[p]), to = std::min(end, cut.first_line[p + 1]);
-    if (fill.kind == ElementFill::Kind::Face) part.indices.reserve(3 * (to - from));
-    LineSource source(cut.pieces[p]);
-    source.place = {&element, 0};
-    source.skip_lines(from - cut.first_line[p]);
+  for_body_lines(cut, first, end, [&](std::size_t k, LineSource& source, std::size_t line) {
+    PiecePart& part = parts[k];
     ElementSink sink{mesh, part.indices, part.face_offsets, part.columns};
-    for (std::size_t line = from; line < to; ++line) {
-      if (!source.begin_line()) source.fail({});
-      read_instance(source, fill, line - first, vertex_count, sink);
-      source.end_line();
-    }
+    source.place.element = fill.declaration;
+    read_instance(source, fill, line - first, vertex_count, sink);
+    return true;
   });
   return append_parts(parts, fill, mesh, face_offsets);
 }
@@ -1297,13 +1298,8 @@ bool read_ascii_body_in_pieces(std::string_view bytes, const Header& header, Mes
       }
       finish_element(fill, mesh, face_offsets);
     }
-    // The lines after the last instance: blank.
-    const auto [p0, p1] = cut.covering(line, lines);
-    tbb::parallel_for(p0, p1, [&](std::size_t p) {
-      LineSource source(cut.pieces[p]);
-      source.skip_lines(std::max(line, cut.first_line[p]) - cut.first_line[p]);
-      while (source.begin_line()) source.end_line();
-    });
+    // The lines after the last instance: blank (end_line declines any other).
+    for_body_lines(cut, line, lines, [](std::size_t, LineSource&, std::size_t) { return true; });
   } catch (const Declined&) {
     return false;
   }

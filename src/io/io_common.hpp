@@ -157,6 +157,13 @@ std::optional<Mesh> read_off_in_chunks(std::string_view bytes, const std::string
 // large bodies; tests call it.
 std::optional<Mesh> read_ply_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks);
 
+// The parallel read of an ascii STL (stl.cpp): the "solid" line as usual, the facets in `chunks`
+// pieces cut at line ends, each piece's run starting at its first line that begins with "facet";
+// the sequential reader's mesh, or nothing when the file is binary, not an STL file, holds more
+// than one solid or has an error. read_stl uses it for large files; tests call it.
+std::optional<Mesh> read_stl_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks,
+                                       const ReadOptions& options = {});
+
 // Per-format entry points used by read_mesh / write_mesh.
 void write_obj(Writer& out, const Mesh& mesh, const std::filesystem::path& path);
 void write_ply(Writer& out, const Mesh& mesh, const WriteOptions& options);

@@ -23,14 +23,18 @@
 //   - the binary header text (trailing NULs and spaces removed) or the ascii solid name: in
 //     comments, and written back by write_stl.
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include <tbb/parallel_for.h>
 
 #include "io_common.hpp"
 #include "normalkit/weld.hpp"
@@ -68,12 +72,16 @@ void store_u16_le(char* to, std::uint16_t value) {
 }
 void store_float_le(char* to, float value) { store_u32_le(to, std::bit_cast<std::uint32_t>(value)); }
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
+// ' ' and '\t' '\n' '\v' '\f' '\r' (9 to 13): two compares instead of six.
+bool is_space(char c) { return c == ' ' || static_cast<unsigned char>(c - '\t') < 5; }
+
+// ASCII letters only, as the keywords are: std::tolower, a library call per character, was a
+// seventh of an ascii read.
+char ascii_lower(char c) { return c >= 'A' && c <= 'Z' ? char(c - 'A' + 'a') : c; }
 
 bool equals_ignoring_case(std::string_view a, std::string_view b) {
-  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
-           return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
-         });
+  return a.size() == b.size() &&
+         std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) { return ascii_lower(x) == ascii_lower(y); });
 }
 
 std::string quoted(std::string_view text) {
@@ -173,6 +181,19 @@ Soup read_binary(std::string_view bytes, const std::string& name) {
 
 // --- ascii --------------------------------------------------------------------------------
 
+// A number word of the ascii grammar: std::from_chars after an optional '+'. errc() when the
+// whole word is the number, result_out_of_range for a value beyond float, invalid_argument for
+// anything else. FacetRun::number below is the same parse, so both ascii readers give the same
+// floats.
+std::errc parse_float(std::string_view text, float& value) {
+  const char* begin = text.data();
+  const char* end = text.data() + text.size();
+  if (begin != end && *begin == '+') ++begin;
+  const auto [stop, error] = std::from_chars(begin, end, value);
+  if (error != std::errc()) return error;
+  return stop == end ? std::errc() : std::errc::invalid_argument;
+}
+
 class AsciiReader {
  public:
   AsciiReader(std::string_view bytes, const std::string& name) : bytes_(bytes), name_(name) {}
@@ -230,14 +251,11 @@ class AsciiReader {
   }
   float number(std::string_view what) {
     const std::string_view text = word(what);
-    const char* begin = text.data();
-    const char* end = text.data() + text.size();
-    if (begin != end && *begin == '+') ++begin;
     float value = 0;
-    const auto [stop, error] = std::from_chars(begin, end, value);
+    const std::errc error = parse_float(text, value);
     if (error == std::errc::result_out_of_range)
       fail(fmt::format("{} {} is out of range for a float", what, quoted(text)));
-    if (error != std::errc() || stop != end) fail(fmt::format("expected a number ({}), found {}", what, quoted(text)));
+    if (error != std::errc()) fail(fmt::format("expected a number ({}), found {}", what, quoted(text)));
     return value;
   }
 
@@ -295,6 +313,143 @@ class AsciiReader {
   Soup soup_;
 };
 
+// --- ascii, in parallel -------------------------------------------------------------------
+//
+// A large ascii file (io::parallel_chunks_for) is cut at line ends into pieces. Each piece after
+// the first starts its run of facets at its first line whose first word is "facet": in a file
+// the sequential reader accepts, every word "facet" is that keyword (the other words are
+// keywords, numbers and solid names, and a name follows "solid" on the same line), so each run
+// holds whole facets, and the runs together hold the body's words in order. A piece without
+// such a line belongs to the run before it. The runs are read at once, without line numbers;
+// the last one ends with "endsolid". Anything else declines and the sequential reader reads the
+// file, with its messages and line numbers: an error of any kind, a non-finite vertex, a facet
+// that is not three vertices, a second solid. So a file read in runs gives the sequential
+// reader's soup, value for value (the same from_chars).
+
+// Reads one run of facets, word by word; false for anything but whole facets (and, in the last
+// run, "endsolid", the rest of its line and nothing after).
+class FacetRun {
+ public:
+  explicit FacetRun(std::string_view text) : text_(text) {}
+
+  bool read(std::vector<Vec3>& corners, bool last) {
+    while (true) {
+      const std::string_view keyword = word();
+      if (keyword.empty()) return !last;  // the end of the run; the file must not end here
+      if (equals_ignoring_case(keyword, "facet")) {
+        if (!read_facet(corners)) return false;
+        continue;
+      }
+      if (!last || !equals_ignoring_case(keyword, "endsolid")) return false;
+      position_ = std::min(text_.find('\n', position_), text_.size());  // its name, if any
+      return word().empty();
+    }
+  }
+
+ private:
+  void skip_space() {
+    while (position_ < text_.size() && is_space(text_[position_])) ++position_;
+  }
+  bool at_word_end(std::size_t p) const { return p == text_.size() || is_space(text_[p]); }
+  std::string_view word() {
+    skip_space();
+    const std::size_t begin = position_;
+    while (!at_word_end(position_)) ++position_;
+    return text_.substr(begin, position_ - begin);
+  }
+  // The next word, when it is `expected` in any case.
+  bool keyword(std::string_view expected) {
+    skip_space();
+    const std::size_t end = position_ + expected.size();
+    if (end > text_.size() || !at_word_end(end) ||
+        !equals_ignoring_case(text_.substr(position_, expected.size()), expected))
+      return false;
+    position_ = end;
+    return true;
+  }
+  // The next word, when it is a number: parse_float's, without finding the word's end first.
+  // from_chars stops at the first character that cannot continue a number, and no whitespace
+  // can, so it takes the whole word exactly when it stops at the word's end.
+  bool number(float& value) {
+    skip_space();
+    const char* begin = text_.data() + position_;
+    const char* end = text_.data() + text_.size();
+    if (begin != end && *begin == '+') ++begin;
+    const auto [stop, error] = std::from_chars(begin, end, value);
+    position_ = std::size_t(stop - text_.data());
+    return error == std::errc() && at_word_end(position_);
+  }
+
+  bool read_facet(std::vector<Vec3>& corners) {
+    float normal[3];  // parsed, as the sequential reader does, but not kept
+    if (!keyword("normal") || !number(normal[0]) || !number(normal[1]) || !number(normal[2]) || !keyword("outer") ||
+        !keyword("loop"))
+      return false;
+    for (int k = 0; k < 3; ++k) {
+      Vec3 p;
+      if (!keyword("vertex") || !number(p.x) || !number(p.y) || !number(p.z)) return false;
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) return false;
+      corners.push_back(p);
+    }
+    return keyword("endloop") && keyword("endfacet");
+  }
+
+  std::string_view text_;
+  std::size_t position_ = 0;
+};
+
+// Where the first line of `piece` (which starts at a line start) whose first word is "facet"
+// begins that word, or npos.
+std::size_t first_facet_line(std::string_view piece) {
+  for (std::size_t line = 0; line < piece.size();) {
+    std::size_t p = line;
+    while (p < piece.size() && piece[p] != '\n' && is_space(piece[p])) ++p;
+    if (p + 5 < piece.size() && equals_ignoring_case(piece.substr(p, 5), "facet") && is_space(piece[p + 5])) return p;
+    const std::size_t newline = piece.find('\n', p);
+    if (newline == std::string_view::npos) break;
+    line = newline + 1;
+  }
+  return std::string_view::npos;
+}
+
+std::optional<Soup> read_ascii_in_chunks(std::string_view bytes, std::size_t chunks) {
+  // The first line, as the sequential reader takes it: "solid", then the name.
+  std::size_t start = 0;
+  while (start < bytes.size() && is_space(bytes[start])) ++start;
+  if (!starts_with_solid(bytes)) return std::nullopt;
+  const std::size_t line_end = std::min(bytes.find('\n', start + 5), bytes.size());
+  Soup soup;
+  const std::string_view name = trimmed(bytes.substr(start + 5, line_end - start - 5));
+  if (!name.empty()) soup.names.emplace_back(name);
+  const std::string_view body = bytes.substr(line_end);
+
+  std::vector<std::size_t> run_starts = {0};
+  const std::vector<std::string_view> pieces = io::cut_at_lines(body, chunks);
+  for (std::size_t i = 1; i < pieces.size(); ++i) {
+    const std::size_t facet = first_facet_line(pieces[i]);
+    if (facet != std::string_view::npos) run_starts.push_back(std::size_t(pieces[i].data() - body.data()) + facet);
+  }
+  const std::size_t runs = run_starts.size();
+  std::vector<std::vector<Vec3>> corners(runs);
+  std::atomic<bool> declined = false;
+  tbb::parallel_for(std::size_t(0), runs, [&](std::size_t r) {
+    const std::size_t end = r + 1 < runs ? run_starts[r + 1] : body.size();
+    // ~200 bytes per facet as exporters write them; growing past the guess costs one copy.
+    corners[r].reserve(3 * (end - run_starts[r]) / 200);
+    if (!FacetRun(body.substr(run_starts[r], end - run_starts[r])).read(corners[r], r + 1 == runs)) declined = true;
+  });
+  if (declined) return std::nullopt;
+  std::size_t total = 0;
+  for (const std::vector<Vec3>& run : corners) total += run.size();
+  soup.corners.reserve(total);
+  for (std::vector<Vec3>& run : corners) {
+    soup.corners.insert(soup.corners.end(), run.begin(), run.end());
+    std::vector<Vec3>().swap(run);  // freed as it is copied: the peak is one run more than the soup
+  }
+  soup.attributes.assign(total / 3, 0);
+  return soup;
+}
+
 // --- from soup to mesh --------------------------------------------------------------------
 
 Mesh mesh_from_soup(Soup soup, const ReadOptions& options) {
@@ -330,10 +485,30 @@ Mesh read_stl(std::string_view bytes, const std::string& name, const ReadOptions
     mesh.source_encoding = "binary_little_endian";
     return mesh;
   }
-  Mesh mesh = mesh_from_soup(AsciiReader(bytes, name).read(), options);
+  std::optional<Soup> soup;
+  if (const std::size_t chunks = io::parallel_chunks_for(bytes.size())) soup = read_ascii_in_chunks(bytes, chunks);
+  Mesh mesh = mesh_from_soup(soup ? std::move(*soup) : AsciiReader(bytes, name).read(), options);
   mesh.source_encoding = "ascii";
   return mesh;
 }
+
+namespace io {
+
+std::optional<Mesh> read_stl_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks,
+                                       const ReadOptions& options) {
+  try {
+    if (detect_encoding(bytes, name) != Encoding::Ascii) return std::nullopt;
+  } catch (const Error&) {
+    return std::nullopt;  // not an STL file: the sequential reader reports it
+  }
+  std::optional<Soup> soup = read_ascii_in_chunks(bytes, std::max<std::size_t>(1, chunks));
+  if (!soup) return std::nullopt;
+  Mesh mesh = mesh_from_soup(std::move(*soup), options);
+  mesh.source_encoding = "ascii";
+  return mesh;
+}
+
+}  // namespace io
 
 // ==========================================================================================
 // Writing. Faces with more than three corners are fan-triangulated from their first corner
@@ -400,16 +575,20 @@ Vec3 facet_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
   return {float(n[0] / length), float(n[1] / length), float(n[2] / length)};
 }
 
+// Calls emit(a, b, c) for every triangle of face f's fan triangulation.
+template <typename Emit>
+void for_face_triangles(const Mesh& mesh, const MeshView& view, std::size_t f, Emit&& emit) {
+  const std::size_t begin = view.face_begin(f), end = view.face_end(f);
+  for (std::size_t k = begin + 1; k + 1 < end; ++k)
+    emit(mesh.positions[mesh.indices[begin]], mesh.positions[mesh.indices[k]], mesh.positions[mesh.indices[k + 1]]);
+}
+
 // Calls emit(a, b, c, face) for every triangle of the fan triangulation, in face order.
 template <typename Emit>
 void for_each_triangle(const Mesh& mesh, Emit&& emit) {
   const MeshView view = mesh.view();
-  for (std::size_t f = 0; f < view.face_count(); ++f) {
-    const std::size_t begin = view.face_begin(f), end = view.face_end(f);
-    for (std::size_t k = begin + 1; k + 1 < end; ++k)
-      emit(mesh.positions[mesh.indices[begin]], mesh.positions[mesh.indices[k]], mesh.positions[mesh.indices[k + 1]],
-           f);
-  }
+  for (std::size_t f = 0; f < view.face_count(); ++f)
+    for_face_triangles(mesh, view, f, [&](const Vec3& a, const Vec3& b, const Vec3& c) { emit(a, b, c, f); });
 }
 
 std::string solid_name(const Mesh& mesh) {
@@ -452,26 +631,30 @@ void write_binary(io::Writer& out, const Mesh& mesh, std::uint64_t triangles,
   out.write(buffer);
 }
 
+// Faces are formatted in parallel by io::write_items (the text is what one thread writes).
 void write_ascii(io::Writer& out, const Mesh& mesh) {
   const std::string name = solid_name(mesh);
   out.print("solid{}{}\n", name.empty() ? "" : " ", name);
-  auto vector = [&](const Vec3& v) {
-    out.number(v.x);
-    out.write(" ");
-    out.number(v.y);
-    out.write(" ");
-    out.number(v.z);
-    out.write("\n");
-  };
-  for_each_triangle(mesh, [&](const Vec3& a, const Vec3& b, const Vec3& c, std::size_t) {
-    out.write("facet normal ");
-    vector(facet_normal(a, b, c));
-    out.write("  outer loop\n");
-    for (const Vec3* corner : {&a, &b, &c}) {
-      out.write("    vertex ");
-      vector(*corner);
-    }
-    out.write("  endloop\nendfacet\n");
+  const MeshView view = mesh.view();
+  io::write_items(out, view.face_count(), [&](io::Writer& text, std::size_t f) {
+    auto vector = [&](const Vec3& v) {
+      text.number(v.x);
+      text.put(' ');
+      text.number(v.y);
+      text.put(' ');
+      text.number(v.z);
+      text.put('\n');
+    };
+    for_face_triangles(mesh, view, f, [&](const Vec3& a, const Vec3& b, const Vec3& c) {
+      text.write("facet normal ");
+      vector(facet_normal(a, b, c));
+      text.write("  outer loop\n");
+      for (const Vec3* corner : {&a, &b, &c}) {
+        text.write("    vertex ");
+        vector(*corner);
+      }
+      text.write("  endloop\nendfacet\n");
+    });
   });
   out.print("endsolid{}{}\n", name.empty() ? "" : " ", name);
 }

@@ -12,7 +12,8 @@
 // indexed: the cube as 8 vertices smooth, 24 with creases.
 //
 // Everything the input held survives into OUT as far as OUT's format can store it; the normals
-// replace any the input had. Output is written to a temporary file and renamed into place.
+// replace any the input had. --encoding chooses PLY's or STL's encoding (by default a PLY is
+// written in the input's encoding). Output is written to a temporary file and renamed into place.
 // Usage errors (bad flags, a malformed --weighted-normal, face-influence without
 // --face-strength) exit 1 while parsing; input errors, a malformed list file among them
 // (sharp_inputs.hpp), are nk::Error and exit 2.
@@ -20,6 +21,7 @@
 #include <array>
 #include <charconv>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -62,6 +64,7 @@ struct NormalsArguments {
   bool orient = false;
   bool reorder = false;
   std::string weighted_normal;  // the spec as given; empty: not given
+  std::string encoding;         // --encoding as given; empty: the writer's default
 
   bool sharp_mode() const {
     return crease_degrees || smoothing_groups || !sharp_edges_file.empty() || !flat_faces_file.empty() ||
@@ -70,6 +73,38 @@ struct NormalsArguments {
 };
 
 // --- the run ---------------------------------------------------------------------------------
+
+// --encoding: PLY's three encodings, STL's two; without it PLY is written in the input's encoding
+// (Mesh::source_encoding: a PLY's, an STL's ascii or binary, else binary little endian) and STL
+// binary (io.hpp, WriteOptions).
+WriteOptions write_options(const NormalsArguments& arguments) {
+  WriteOptions options;
+  if (arguments.encoding == "ascii") {
+    options.ply_encoding = PlyEncoding::Ascii;
+    options.stl_ascii = true;
+  } else if (arguments.encoding == "binary") {
+    options.ply_encoding = PlyEncoding::BinaryLittleEndian;
+  } else if (arguments.encoding == "binary-big-endian") {
+    options.ply_encoding = PlyEncoding::BinaryBigEndian;
+  }
+  return options;
+}
+
+// A usage error (exit 1) when --encoding names what the output format cannot do. An output name
+// without a known extension is left to the run, which reports it as before.
+void check_encoding(const std::string& encoding, const std::string& output) {
+  FileFormat format{};
+  try {
+    format = format_from_path(output);
+  } catch (const Error&) {
+    return;
+  }
+  if (format != FileFormat::Ply && format != FileFormat::Stl)
+    throw CLI::ValidationError("--encoding", "applies to .ply and .stl output, not '" +
+                                                 std::filesystem::path(output).extension().string() + "'");
+  if (format == FileFormat::Stl && encoding == "binary-big-endian")
+    throw CLI::ValidationError("--encoding", "STL is ascii or binary (little endian); binary-big-endian is PLY's");
+}
 
 // The list files, read before the mesh (they are small, so a bad one fails before a long read),
 // and what they become once the mesh is there.
@@ -313,7 +348,8 @@ void run_normals(const NormalsArguments& arguments) {
     summary.merged_vertices = summary.split_vertices - mesh.vertex_count();
   }
   release_scratch_memory();  // the computing is done: the pool's scratch would only add to the peak
-  timings.run("write", "writing " + arguments.output, [&] { write_mesh(arguments.output, mesh); });
+  timings.run("write", "writing " + arguments.output,
+              [&] { write_mesh(arguments.output, mesh, write_options(arguments)); });
   std::printf("%s: %zu vertices, %zu faces, %s -> %s\n", arguments.input.c_str(), mesh.vertex_count(),
               mesh.face_count(), describe_normals(arguments, options).c_str(), arguments.output.c_str());
   print_notes(summary);
@@ -352,6 +388,12 @@ Command add_normals_command(CLI::App& app) {
   command->add_option("--threads", arguments->threads, "Worker threads (default: all cores)")
       ->type_name("N")
       ->check(positive_integer());
+  command
+      ->add_option("--encoding", arguments->encoding,
+                   "PLY or STL output: ascii, binary (little endian) or binary-big-endian (PLY only); default: PLY "
+                   "as the input was, STL binary")
+      ->type_name("ENC")
+      ->check(CLI::IsMember({"ascii", "binary", "binary-big-endian"}));
   command->add_flag("--strict", arguments->strict, "Fail on degenerate faces, isolated or cancelled vertices");
   command->add_flag("--stats", arguments->stats, "Print counts, diagnostics and phase times to stderr");
 
@@ -407,6 +449,7 @@ Command add_normals_command(CLI::App& app) {
   // face-influence and --face-strength only make sense together: each without the other is a
   // usage error, found once every option is parsed.
   command->final_callback([arguments] {
+    if (!arguments->encoding.empty()) check_encoding(arguments->encoding, arguments->output);
     const bool influence =
         !arguments->weighted_normal.empty() && parse_weighted_normal(arguments->weighted_normal).face_influence;
     if (influence && arguments->face_strength_file.empty())

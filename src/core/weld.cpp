@@ -219,11 +219,11 @@ void weld_range(std::span<const Vec3> positions, std::size_t first, std::size_t 
   insert_keys([&](std::size_t v) { return key_of(positions[v]); }, first, end, table, remap, representatives);
 }
 
-Weld weld_exact(std::span<const Vec3> positions) {
+// `expected`: how many distinct positions to size the table for (estimate_distinct).
+Weld weld_exact(std::span<const Vec3> positions, std::size_t expected) {
   const std::size_t count = positions.size();
   Weld weld;
   weld.remap.resize(count);
-  const std::size_t expected = std::min(count, estimate_distinct(positions));
   weld.representatives.reserve(expected);
   PositionTable table(expected);
   weld_range(positions, 0, count, table, weld.remap.data(), weld.representatives);
@@ -239,10 +239,9 @@ Weld weld_exact(std::span<const Vec3> positions) {
 // (or added to) the global table, which numbers them as the sequential weld would; a last
 // parallel pass maps each chunk's remap from its own numbers to those. The serial part is one
 // lookup per distinct key of the later chunks, not one per position.
-Weld weld_exact_parallel(std::span<const Vec3> positions, std::size_t chunks) {
+Weld weld_exact_parallel(std::span<const Vec3> positions, std::size_t chunks, std::size_t expected) {
   const std::size_t count = positions.size();
   auto chunk_first = [&](std::size_t k) { return count * k / chunks; };
-  const std::size_t expected = std::min(count, estimate_distinct(positions));
   Weld weld;
   weld.remap.resize(count);
   weld.representatives.reserve(expected);
@@ -279,13 +278,18 @@ Weld weld_exact_parallel(std::span<const Vec3> positions, std::size_t chunks) {
   return weld;
 }
 
-// Below this many positions, or on one thread, the sequential weld is used.
+// Below this many positions, on one thread, or when more than half the positions are expected to
+// be distinct, the sequential weld is used: the chunks' distinct keys are merged one by one, so
+// a mesh that is already welded (2.6 M distinct positions: 0.21-0.37 s either way) gains nothing.
+// A soup has about one distinct position in six.
 constexpr std::size_t parallel_weld_threshold = std::size_t(1) << 20;
 
 Weld weld_exact_any(std::span<const Vec3> positions) {
+  const std::size_t count = positions.size();
+  const std::size_t expected = std::min(count, estimate_distinct(positions));
   const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
-  if (positions.size() < parallel_weld_threshold || threads < 2) return weld_exact(positions);
-  return weld_exact_parallel(positions, threads);
+  if (count < parallel_weld_threshold || threads < 2 || expected > count / 2) return weld_exact(positions, expected);
+  return weld_exact_parallel(positions, threads, expected);
 }
 
 // --- tolerance weld -----------------------------------------------------------------------

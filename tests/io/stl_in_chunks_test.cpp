@@ -190,6 +190,26 @@ TEST(StlInChunks, SeveralSolidsAndErrorsAreLeftToTheSequentialReader) {
   EXPECT_FALSE(stl_in_chunks("solidarity\nfacet", 3).has_value());
 }
 
+// The ascii STL files of the shared test data, as their exporters wrote them (a tab after
+// "solid", names, indentation): the sequential reader's mesh in any number of pieces.
+TEST(StlInChunks, RealAsciiFilesGiveTheSequentialMesh) {
+  for (const char* relative : {"meshes/Spider_ascii.stl", "meshes/sphereWithHole.stl"}) {
+    NK_REQUIRE_DATA(relative);
+    SCOPED_TRACE(relative);
+    std::ifstream in(test::shared_data(relative), std::ios::binary);
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    const std::string text = bytes.str();
+    const Mesh sequential = read_stl(text, "t.stl");
+    ASSERT_GT(sequential.face_count(), 0u);
+    for (const std::size_t chunks : {1, 3, 16, 64}) {
+      const std::optional<Mesh> parallel = stl_in_chunks(text, chunks);
+      ASSERT_TRUE(parallel.has_value()) << chunks;
+      expect_same_stl_mesh(*parallel, sequential);
+    }
+  }
+}
+
 // A file large enough for read_stl to cut up itself (16 MB and more, two threads): the same mesh
 // as on one thread, where it reads sequentially, and an error in its middle named at its line.
 TEST(StlInChunks, ReadStlCutsUpLargeFilesItself) {

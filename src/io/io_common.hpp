@@ -159,8 +159,8 @@ std::optional<Mesh> read_ply_in_chunks(std::string_view bytes, const std::string
 
 // The parallel read of an ascii STL (stl.cpp): the "solid" line as usual, the facets in `chunks`
 // pieces cut at line ends, each piece's run starting at its first line that begins with "facet";
-// the sequential reader's mesh, or nothing when the file is binary, not an STL file, holds more
-// than one solid or has an error. read_stl uses it for large files; tests call it.
+// the sequential reader's mesh, or nothing when the file is binary, not an STL file or has an
+// error. read_stl uses it for large files; tests call it.
 std::optional<Mesh> read_stl_in_chunks(std::string_view bytes, const std::string& name, std::size_t chunks,
                                        const ReadOptions& options = {});
 

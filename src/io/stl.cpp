@@ -321,10 +321,11 @@ class AsciiReader {
 // keywords, numbers and solid names, and a name follows "solid" on the same line), so each run
 // holds whole facets, and the runs together hold the body's words in order. A piece without
 // such a line belongs to the run before it. The runs are read at once, without line numbers;
-// the last one ends with "endsolid". Anything else declines and the sequential reader reads the
-// file, with its messages and line numbers: an error of any kind, a non-finite vertex, a facet
-// that is not three vertices, a second solid. So a file read in runs gives the sequential
-// reader's soup, value for value (the same from_chars).
+// between facets a run may end one solid and start the next, and the last run ends with
+// "endsolid". Anything else declines and the sequential reader reads the file, with its
+// messages and line numbers: an error of any kind, a non-finite vertex, a facet that is not
+// three vertices. So a file read in runs gives the sequential reader's soup, value for value
+// (the same from_chars), and its solid names in the same order.
 
 // Reads one run of facets, word by word; false for anything but whole facets (and, in the last
 // run, "endsolid", the rest of its line and nothing after).
@@ -332,7 +333,9 @@ class FacetRun {
  public:
   explicit FacetRun(std::string_view text) : text_(text) {}
 
-  bool read(std::vector<Vec3>& corners, bool last) {
+  // Facets, and between them "endsolid" and the rest of its line, followed by "solid NAME" (the
+  // next solid; a non-empty NAME is appended to `names`) or, in the last run only, by nothing.
+  bool read(std::vector<Vec3>& corners, std::vector<std::string>& names, bool last) {
     while (true) {
       const std::string_view keyword = word();
       if (keyword.empty()) return !last;  // the end of the run; the file must not end here
@@ -340,13 +343,24 @@ class FacetRun {
         if (!read_facet(corners)) return false;
         continue;
       }
-      if (!last || !equals_ignoring_case(keyword, "endsolid")) return false;
-      position_ = std::min(text_.find('\n', position_), text_.size());  // its name, if any
-      return word().empty();
+      if (!equals_ignoring_case(keyword, "endsolid")) return false;
+      rest_of_line();  // its name, if any
+      const std::string_view next = word();
+      if (next.empty()) return last;  // the file ends here, or the next run would start with a facet
+      if (!equals_ignoring_case(next, "solid")) return false;
+      const std::string_view name = rest_of_line();
+      if (!name.empty()) names.emplace_back(name);
     }
   }
 
  private:
+  // The rest of the current line, trimmed, as the sequential reader takes a solid's name.
+  std::string_view rest_of_line() {
+    const std::size_t end = std::min(text_.find('\n', position_), text_.size());
+    const std::string_view text = text_.substr(position_, end - position_);
+    position_ = end;
+    return trimmed(text);
+  }
   void skip_space() {
     while (position_ < text_.size() && is_space(text_[position_])) ++position_;
   }
@@ -431,14 +445,17 @@ std::optional<Soup> read_ascii_in_chunks(std::string_view bytes, std::size_t chu
   }
   const std::size_t runs = run_starts.size();
   std::vector<std::vector<Vec3>> corners(runs);
+  std::vector<std::vector<std::string>> names(runs);  // of the solids that start in each run
   std::atomic<bool> declined = false;
   tbb::parallel_for(std::size_t(0), runs, [&](std::size_t r) {
     const std::size_t end = r + 1 < runs ? run_starts[r + 1] : body.size();
     // ~200 bytes per facet as exporters write them; growing past the guess costs one copy.
     corners[r].reserve(3 * (end - run_starts[r]) / 200);
-    if (!FacetRun(body.substr(run_starts[r], end - run_starts[r])).read(corners[r], r + 1 == runs)) declined = true;
+    const std::string_view text = body.substr(run_starts[r], end - run_starts[r]);
+    if (!FacetRun(text).read(corners[r], names[r], r + 1 == runs)) declined = true;
   });
   if (declined) return std::nullopt;
+  for (std::vector<std::string>& run : names) soup.names.insert(soup.names.end(), run.begin(), run.end());
   std::size_t total = 0;
   for (const std::vector<Vec3>& run : corners) total += run.size();
   soup.corners.reserve(total);

@@ -1,7 +1,7 @@
 // The parallel ascii STL read (src/io/stl.cpp, io::read_stl_in_chunks): every layout the
 // sequential reader accepts in one solid gives its mesh, field for field, in any number of
-// pieces; everything else (several solids, every error) is declined, and read_stl then reports
-// the sequential reader's error at its line.
+// pieces, several solids included; every error is declined, and read_stl then reports the
+// sequential reader's error at its line.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -34,10 +34,11 @@ void expect_same_stl_mesh(const Mesh& a, const Mesh& b) {
 }
 
 // How an ascii STL of icosphere(subdivisions) is spelled: exporters differ in case, line ends,
-// indentation, how many facets share a line, signs and exponents, and the solid's name.
+// indentation, how many facets share a line, signs and exponents, the solid's name, and whether
+// the facets come in several solids (a new one every 700 facets, every third without a name).
 struct StlStyle {
   bool upper = false, crlf = false, tabs = false, one_line_per_facet = false, plus_signs = false, exponents = false,
-       blank_lines = false, name = true, repeat_name = true, trailing_space = false;
+       blank_lines = false, name = true, repeat_name = true, trailing_space = false, solids = false;
   int subdivisions = 4;
 };
 
@@ -74,6 +75,12 @@ std::string stl_text(const StlStyle& style) {
     }
     out << indent << indent << keyword("endloop") << end_line << indent << keyword("endfacet") << eol;
     if (style.blank_lines && f % 97 == 0) out << eol << "   " << eol;
+    if (style.solids && f % 700 == 699) {
+      const std::size_t solid = f / 700 + 1;
+      out << keyword("endsolid") << " part " << solid - 1 << eol << keyword("solid");
+      if (solid % 3 != 0) out << " part " << solid;
+      out << eol;
+    }
   }
   out << keyword("endsolid") << (style.name && style.repeat_name ? " a sphere" : "") << eol;
   if (style.blank_lines) out << eol << "  \t" << eol;
@@ -90,10 +97,13 @@ TEST(StlInChunks, EveryLayoutGivesTheSequentialMesh) {
     style.upper = layout & 1, style.crlf = layout & 2, style.tabs = layout & 4, style.one_line_per_facet = layout & 8;
     style.plus_signs = layout & 16, style.exponents = layout & 32, style.blank_lines = layout & 64;
     style.name = !(layout & 128), style.repeat_name = !(layout & 256), style.trailing_space = layout & 512;
+    style.solids = (layout / 31) % 2 == 1;
     const std::string text = stl_text(style);
     for (const bool weld : {true, false}) {
       const Mesh sequential = read_stl(text, "t.stl", {.weld_stl = weld});
       EXPECT_EQ(sequential.face_count(), 5120u);
+      // Solids start after facets 699, 1399, ..., 4899; parts 3 and 6 have no name.
+      EXPECT_EQ(sequential.comments.size(), (style.name ? 1u : 0u) + (style.solids ? 5u : 0u));
       for (const std::size_t chunks : {1, 2, 13, 64}) {
         SCOPED_TRACE("layout " + std::to_string(layout) + ", weld " + std::to_string(weld) + ", " +
                      std::to_string(chunks) + " pieces");
@@ -123,9 +133,8 @@ TEST(StlInChunks, PiecesWithoutAFacetBelongToTheRunBefore) {
   }
 }
 
-// Several solids and every error are declined; the sequential reader reads the first and
-// reports the others at their lines, as before.
-TEST(StlInChunks, SeveralSolidsAndErrorsAreLeftToTheSequentialReader) {
+// Every error is declined; the sequential reader reports it at its line, as before.
+TEST(StlInChunks, ErrorsAreLeftToTheSequentialReader) {
   StlStyle style;
   style.subdivisions = 2;
   const std::string good = stl_text(style);
@@ -133,9 +142,11 @@ TEST(StlInChunks, SeveralSolidsAndErrorsAreLeftToTheSequentialReader) {
   const std::string two_solids = good +
                                  "solid second\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
                                  "vertex 0 1 0\nendloop\nendfacet\nendsolid second\n";
+  EXPECT_EQ(read_stl(two_solids, "t.stl").comments, (std::vector<std::string>{"a sphere", "second"}));
   for (const std::size_t chunks : {1, 3, 16}) {
-    EXPECT_FALSE(stl_in_chunks(two_solids, chunks).has_value());
-    EXPECT_EQ(read_stl(two_solids, "t.stl").comments, (std::vector<std::string>{"a sphere", "second"}));
+    const std::optional<Mesh> parallel = stl_in_chunks(two_solids, chunks);
+    ASSERT_TRUE(parallel.has_value());
+    expect_same_stl_mesh(*parallel, read_stl(two_solids, "t.stl"));
   }
   // Line 2 + 7 * 100 holds facet 100's "facet normal"; line 2 + 7 * 100 + 2 its first vertex.
   const std::size_t facet_100 = [&] {
@@ -168,6 +179,10 @@ TEST(StlInChunks, SeveralSolidsAndErrorsAreLeftToTheSequentialReader) {
       {good.substr(0, good.find("endfacet", last_facet)),
        "t.stl:2241: file ends inside facet 319 (expected 'endfacet')"},
       {good + "garbage\n", "t.stl:2243: unexpected data after 'endsolid': 'garbage'"},
+      {replaced(good.find("  facet", vertex_100), 0, "endsolid a sphere\n"),
+       "t.stl:710: unexpected data after 'endsolid': 'facet'"},
+      {replaced(good.find("  facet", vertex_100), 0, "endsolid a sphere\nsolidus\n"),
+       "t.stl:710: unexpected data after 'endsolid': 'solidus'"},
   };
   for (const auto& [text, message] : cases) {
     SCOPED_TRACE(message);

@@ -327,8 +327,8 @@ class AsciiReader {
 // three vertices. So a file read in runs gives the sequential reader's soup, value for value
 // (the same from_chars), and its solid names in the same order.
 
-// Reads one run of facets, word by word; false for anything but whole facets (and, in the last
-// run, "endsolid", the rest of its line and nothing after).
+// Reads one run of facets, word by word; false for anything but whole facets and the ends and
+// starts of solids between them (read).
 class FacetRun {
  public:
   explicit FacetRun(std::string_view text) : text_(text) {}

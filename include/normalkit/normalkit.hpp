@@ -10,5 +10,6 @@
 #include "normalkit/normals.hpp"
 #include "normalkit/orient.hpp"
 #include "normalkit/split.hpp"
+#include "normalkit/threads.hpp"
 #include "normalkit/topology.hpp"
 #include "normalkit/weld.hpp"

@@ -23,6 +23,7 @@
 #include "lanes.hpp"
 #include "mesh_scan.hpp"
 #include "normalkit/huge_pages.hpp"
+#include "normalkit/threads.hpp"
 #include "normalkit/topology.hpp"
 #include "one_fan_vertices.hpp"
 #include "record_sums.hpp"
@@ -229,7 +230,7 @@ std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertic
     });
   };
   // At most max_word_arrays threads, so at most that many arrays of 8 bytes per vertex.
-  if (tbb::this_task_arena::max_concurrency() <= max_word_arrays)
+  if (thread_count() <= max_word_arrays)
     run();
   else
     tbb::task_arena(max_word_arrays).execute(run);

@@ -7,9 +7,9 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
-#include <tbb/task_arena.h>
 
 #include "normalkit/error.hpp"
+#include "normalkit/threads.hpp"
 
 namespace nk::detail {
 namespace {
@@ -208,7 +208,7 @@ BlockBounds check_indices(const MeshView& mesh) {
 }
 
 VertexPartition vertex_partition(std::size_t vertex_count, std::size_t face_count, const BlockBounds& bounds) {
-  const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const std::size_t threads = thread_count();
   if (threads == 1 || face_count < parallel_face_threshold) return {vertex_count, 1};
   return {vertex_count, vertex_range_count(vertex_count, bounds, threads)};
 }

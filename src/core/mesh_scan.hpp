@@ -69,7 +69,7 @@ struct VertexPartition {
   friend bool operator==(const VertexPartition&, const VertexPartition&) = default;
 };
 
-// The partition for_vertex_ranges makes on the current task arena: one range on one thread or
+// The partition for_vertex_ranges makes for nk::thread_count() threads: one range on one thread or
 // below parallel_face_threshold faces, else vertex_range_count's.
 VertexPartition vertex_partition(std::size_t vertex_count, std::size_t face_count, const BlockBounds& bounds);
 

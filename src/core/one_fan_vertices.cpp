@@ -11,13 +11,13 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "corner_cache.hpp"
 #include "corner_terms.hpp"
 #include "face_corners.hpp"
 #include "mesh_scan.hpp"
 #include "normalkit/huge_pages.hpp"
+#include "normalkit/threads.hpp"
 #include "vertex_sums.hpp"
 
 namespace nk::detail {
@@ -257,7 +257,7 @@ std::vector<std::uint8_t> fan_shapes(const Topology& topology, std::size_t min_s
     return shapes;
   }
   const BlockBounds bounds = block_bounds(topology.block_min_vertex(), topology.block_max_vertex());
-  const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const std::size_t threads = thread_count();
   const std::size_t ranges = std::max(vertex_range_count(vertices, bounds, threads),
                                       (topology.corner_count() + max_staged_corners - 1) / max_staged_corners);
   struct Staging {

@@ -34,9 +34,9 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "normalkit/error.hpp"
+#include "normalkit/threads.hpp"
 #include "vertex_attributes.hpp"
 
 namespace nk {
@@ -287,7 +287,7 @@ constexpr std::size_t parallel_weld_threshold = std::size_t(1) << 20;
 Weld weld_exact_any(std::span<const Vec3> positions) {
   const std::size_t count = positions.size();
   const std::size_t expected = std::min(count, estimate_distinct(positions));
-  const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const std::size_t threads = thread_count();
   if (count < parallel_weld_threshold || threads < 2 || expected > count / 2) return weld_exact(positions, expected);
   return weld_exact_parallel(positions, threads, expected);
 }

@@ -8,7 +8,8 @@
 #include <vector>
 
 #include <tbb/parallel_pipeline.h>
-#include <tbb/task_arena.h>
+
+#include "normalkit/threads.hpp"
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -74,7 +75,7 @@ void Writer::flush() {
 
 std::size_t parallel_chunks_for(std::size_t bytes) {
   constexpr std::size_t parallel_bytes = std::size_t(16) << 20;
-  const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const std::size_t threads = thread_count();
   return bytes >= parallel_bytes && threads > 1 ? 8 * threads : 0;
 }
 
@@ -101,7 +102,7 @@ void write_items(Writer& out, std::size_t count, const std::function<void(Writer
   // destroying the chunks in flight, so their buffers live here. Chunk k uses buffer
   // k % tokens: chunks leave the last (in-order) stage in order, so with at most `tokens` in
   // flight, chunk k is written before chunk k + tokens starts.
-  const auto threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const std::size_t threads = thread_count();
   const std::size_t tokens = 2 * threads;
   std::vector<Writer> buffers(tokens);
   struct Chunk {

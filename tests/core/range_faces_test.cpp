@@ -4,6 +4,7 @@
 // the lists and on one that does not.
 #include <gtest/gtest.h>
 
+#include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
 #include <cstring>
@@ -23,6 +24,14 @@ using nk::detail::VertexPartition;
 using U = std::vector<std::uint32_t>;
 
 constexpr std::size_t block = nk::detail::faces_per_block;
+
+// f() with `threads` threads, more than the machine has if asked: nk::thread_count() is the
+// arena's concurrency capped by the global limit, so both are raised (or lowered) to `threads`.
+template <typename F>
+auto on_threads(int threads, const F& f) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+  return tbb::task_arena(threads).execute(f);
+}
 
 // Per range, the listing by its definition: every face, in order, whose block meets the range
 // without lying inside it and which has a corner in the range.
@@ -73,11 +82,11 @@ TEST(RangeFaces, NothingIsListedForOneRangeOrBeyondTheCapOrForPolygons) {
   // A Topology lists nothing on one thread, nor for a mesh with face offsets (its sums are not
   // the records' that use the lists), here the same triangles.
   const nk::Topology one_thread = nk::Topology::build(mesh);
-  EXPECT_EQ(tbb::task_arena(1).execute([&] { return one_thread.range_faces(); }), nullptr);
+  EXPECT_EQ(on_threads(1, [&] { return one_thread.range_faces(); }), nullptr);
   std::vector<std::uint32_t> offsets(mesh.face_count() + 1);
   for (std::size_t f = 0; f < offsets.size(); ++f) offsets[f] = std::uint32_t(3 * f);
   const nk::Topology polygons = nk::Topology::build({m.positions, m.indices, offsets});
-  EXPECT_EQ(tbb::task_arena(2).execute([&] { return polygons.range_faces(); }), nullptr);
+  EXPECT_EQ(on_threads(2, [&] { return polygons.range_faces(); }), nullptr);
 }
 
 // A sphere with zero-area faces throughout (each 61st face's second corner moved onto its
@@ -135,7 +144,7 @@ TEST(RangeFaces, PerFrameSumsOverTheListsAreBitwiseTheFromScratchOnes) {
   }
   const nk::MeshView next{moved, m.indices, {}};
   for (const int threads : {2, 3}) {
-    tbb::task_arena(threads).execute([&] { expect_per_frame_sums_bitwise(m, next, threads); });
+    on_threads(threads, [&] { expect_per_frame_sums_bitwise(m, next, threads); });
   }
 }
 
@@ -143,9 +152,9 @@ TEST(RangeFaces, ListsForAnotherThreadCountAreLeftUnusedAndChangeNothing) {
   const nk::Mesh m = damaged_sphere();
   const nk::Topology topology = nk::Topology::build(m.view());
   // First used on four threads: listed for that partition.
-  ASSERT_NE(tbb::task_arena(4).execute([&] { return topology.range_faces(); }), nullptr);
+  ASSERT_NE(on_threads(4, [&] { return topology.range_faces(); }), nullptr);
   for (const int threads : {1, 2, 3}) {
-    tbb::task_arena(threads).execute([&] {
+    on_threads(threads, [&] {
       const BlockBounds bounds = nk::detail::check_indices(m.view());
       EXPECT_NE(nk::detail::vertex_partition(m.positions.size(), m.indices.size() / 3, bounds),
                 topology.range_faces()->partition);

@@ -11,9 +11,7 @@
 // vertex. Both accesses are random by nature, so the loop prefetches a vertex's slot sixteen
 // vertices ahead and the key that slot names eight ahead. The table is sized from the share of
 // distinct positions in the first 64K: on the virtual machines we measured on, first-touching
-// fresh memory costs more than the hashing itself (docs/io-ply-stl.md has the numbers). Large
-// inputs on more than one thread are welded in chunks at once, then merged in chunk order, with
-// the same numbers (weld_exact_parallel).
+// fresh memory costs more than the hashing itself (docs/io-ply-stl.md has the numbers).
 //
 // Tolerance weld. A repeat of a position gets the answer of its first occurrence, so the exact
 // weld runs first and the tolerance rule only sees distinct positions. Those go through a hash
@@ -29,14 +27,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <optional>
 #include <string>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include "normalkit/error.hpp"
-#include "normalkit/threads.hpp"
 #include "vertex_attributes.hpp"
 
 namespace nk {
@@ -148,7 +141,6 @@ class PositionTable {
   }
 
   std::size_t size() const { return keys_.size(); }
-  const PositionKey& key(std::uint32_t vertex) const { return keys_[vertex]; }
 
  private:
   std::size_t mask() const { return table_.size() - 1; }
@@ -183,113 +175,36 @@ std::size_t estimate_distinct(std::span<const Vec3> positions) {
   return static_cast<std::size_t>(double(table.size()) / double(sample) * double(positions.size()) * 1.25) + 16;
 }
 
-// Looks up key_at(i) for i in [first, end) in `table`, in order, adding the keys not there yet:
-// remap[i - first] becomes the key's number (new keys are numbered on from table.size()), and
-// each new key's `i` is appended to `added`.
-template <typename KeyAt>
-void insert_keys(const KeyAt& key_at, std::size_t first, std::size_t end, PositionTable& table, std::uint32_t* remap,
-                 std::vector<std::uint32_t>& added) {
-  // Hashes are computed `slot_lookahead` keys early; a ring buffer holds them until use.
+Weld weld_exact(std::span<const Vec3> positions) {
+  const std::size_t count = positions.size();
+  Weld weld;
+  weld.remap.resize(count);
+  const std::size_t expected = std::min(count, estimate_distinct(positions));
+  weld.representatives.reserve(expected);
+  PositionTable table(expected);
+
+  // Hashes are computed `slot_lookahead` vertices early; a ring buffer holds them until use.
   constexpr std::size_t slot_lookahead = 16, key_lookahead = 8, ring = 16;
   static_assert(slot_lookahead <= ring && key_lookahead < slot_lookahead);
   std::array<std::uint64_t, ring> hashes{};
-  for (std::size_t i = first; i < std::min(end, first + slot_lookahead); ++i) {
-    hashes[i % ring] = hash_of(key_at(i));
-    table.prefetch_slot(hashes[i % ring]);
+  for (std::size_t v = 0; v < std::min(count, slot_lookahead); ++v) {
+    hashes[v % ring] = hash_of(key_of(positions[v]));
+    table.prefetch_slot(hashes[v % ring]);
   }
 
-  for (std::size_t i = first; i < end; ++i) {
-    if (i + key_lookahead < end) table.prefetch_key(hashes[(i + key_lookahead) % ring]);
-    const std::uint64_t hash = hashes[i % ring];
-    if (i + slot_lookahead < end) {
-      hashes[(i + slot_lookahead) % ring] = hash_of(key_at(i + slot_lookahead));
-      table.prefetch_slot(hashes[(i + slot_lookahead) % ring]);
+  for (std::size_t v = 0; v < count; ++v) {
+    if (v + key_lookahead < count) table.prefetch_key(hashes[(v + key_lookahead) % ring]);
+    const std::uint64_t hash = hashes[v % ring];
+    if (v + slot_lookahead < count) {
+      hashes[(v + slot_lookahead) % ring] = hash_of(key_of(positions[v + slot_lookahead]));
+      table.prefetch_slot(hashes[(v + slot_lookahead) % ring]);
     }
     const std::size_t before = table.size();
-    const std::uint32_t number = table.find_or_insert(key_at(i), hash);
-    if (table.size() != before) added.push_back(static_cast<std::uint32_t>(i));
-    remap[i - first] = number;
+    const std::uint32_t vertex = table.find_or_insert(key_of(positions[v]), hash);
+    if (table.size() != before) weld.representatives.push_back(static_cast<std::uint32_t>(v));
+    weld.remap[v] = vertex;
   }
-}
-
-// Welds positions[first, end) into `table`: remap[v - first] is v's new vertex, and each new
-// vertex's first position is appended to `representatives`.
-void weld_range(std::span<const Vec3> positions, std::size_t first, std::size_t end, PositionTable& table,
-                std::uint32_t* remap, std::vector<std::uint32_t>& representatives) {
-  insert_keys([&](std::size_t v) { return key_of(positions[v]); }, first, end, table, remap, representatives);
-}
-
-// `expected`: how many distinct positions to size the table for (estimate_distinct).
-Weld weld_exact(std::span<const Vec3> positions, std::size_t expected) {
-  const std::size_t count = positions.size();
-  Weld weld;
-  weld.remap.resize(count);
-  weld.representatives.reserve(expected);
-  PositionTable table(expected);
-  weld_range(positions, 0, count, table, weld.remap.data(), weld.representatives);
   return weld;
-}
-
-// --- exact weld in parallel ---------------------------------------------------------------
-
-// weld_exact's Weld, the same numbers, for large inputs on more than one thread. The positions
-// are cut into one chunk per thread, each welded by weld_range on its own table at once; the
-// first chunk's table is the global one, since its first occurrences are global ones. Then, in
-// chunk order, each later chunk's new keys, in their order of first occurrence, are looked up in
-// (or added to) the global table, which numbers them as the sequential weld would; a last
-// parallel pass maps each chunk's remap from its own numbers to those. The serial part is one
-// lookup per distinct key of the later chunks, not one per position.
-Weld weld_exact_parallel(std::span<const Vec3> positions, std::size_t chunks, std::size_t expected) {
-  const std::size_t count = positions.size();
-  auto chunk_first = [&](std::size_t k) { return count * k / chunks; };
-  Weld weld;
-  weld.remap.resize(count);
-  weld.representatives.reserve(expected);
-  // Tables are made by the tasks that fill them: filling fresh memory is part of the cost.
-  std::vector<std::optional<PositionTable>> tables(chunks);
-  std::vector<std::vector<std::uint32_t>> firsts(chunks);  // per later chunk, its new keys' first positions
-  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
-    const std::size_t first = chunk_first(k), end = chunk_first(k + 1);
-    tables[k].emplace(k == 0 ? expected : expected / chunks + 16);
-    std::vector<std::uint32_t>& added = k == 0 ? weld.representatives : firsts[k];
-    if (k > 0) added.reserve(expected / chunks + 16);
-    weld_range(positions, first, end, *tables[k], weld.remap.data() + first, added);
-  });
-  PositionTable& global = *tables[0];
-  std::vector<std::vector<std::uint32_t>> global_of(chunks);  // per later chunk, local -> global
-  std::vector<std::uint32_t> added;
-  for (std::size_t k = 1; k < chunks; ++k) {
-    const PositionTable& local = *tables[k];
-    global_of[k].resize(local.size());
-    added.clear();
-    insert_keys([&](std::size_t i) { return local.key(std::uint32_t(i)); }, 0, local.size(), global,
-                global_of[k].data(), added);
-    for (const std::uint32_t i : added) weld.representatives.push_back(firsts[k][i]);
-    tables[k].reset();
-  }
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(chunk_first(1), count, 1 << 16),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      std::size_t k = 1;
-                      for (std::size_t v = range.begin(); v < range.end(); ++v) {
-                        while (v >= chunk_first(k + 1)) ++k;
-                        weld.remap[v] = global_of[k][weld.remap[v]];
-                      }
-                    });
-  return weld;
-}
-
-// Below this many positions, on one thread, or when more than half the positions are expected to
-// be distinct, the sequential weld is used: the chunks' distinct keys are merged one by one, so
-// a mesh that is already welded (2.6 M distinct positions: 0.21-0.37 s either way) gains nothing.
-// A soup has about one distinct position in six.
-constexpr std::size_t parallel_weld_threshold = std::size_t(1) << 20;
-
-Weld weld_exact_any(std::span<const Vec3> positions) {
-  const std::size_t count = positions.size();
-  const std::size_t expected = std::min(count, estimate_distinct(positions));
-  const std::size_t threads = thread_count();
-  if (count < parallel_weld_threshold || threads < 2 || expected > count / 2) return weld_exact(positions, expected);
-  return weld_exact_parallel(positions, threads, expected);
 }
 
 // --- tolerance weld -----------------------------------------------------------------------
@@ -460,7 +375,7 @@ Weld weld_within(std::span<const Vec3> positions, const Bounds& bounds, double r
 // ignores. So the tolerance rule runs on the distinct positions only (a sixth of a soup's
 // corners) and the two welds are composed.
 Weld weld_tolerant(std::span<const Vec3> positions, const Bounds& bounds, double reach) {
-  Weld exact = weld_exact_any(positions);
+  Weld exact = weld_exact(positions);
   std::vector<Vec3> distinct;
   distinct.reserve(exact.representatives.size());
   for (const std::uint32_t old_vertex : exact.representatives) distinct.push_back(positions[old_vertex]);
@@ -493,11 +408,11 @@ Weld weld_vertices(std::span<const Vec3> positions, const WeldOptions& options) 
   if (positions.size() > std::numeric_limits<std::uint32_t>::max())
     throw Error("weld: " + std::to_string(positions.size()) + " vertices do not fit 32-bit indices");
   require_finite(positions);
-  if (options.tolerance == 0) return weld_exact_any(positions);
+  if (options.tolerance == 0) return weld_exact(positions);
   const Bounds bounds = bounds_of(positions);
   const double reach = options.tolerance * bounds.diagonal();
   // All positions equal (or one vertex): the diagonal is zero and only equal positions exist.
-  if (!(reach > 0) || !std::isfinite(reach)) return weld_exact_any(positions);
+  if (!(reach > 0) || !std::isfinite(reach)) return weld_exact(positions);
   return weld_tolerant(positions, bounds, reach);
 }
 

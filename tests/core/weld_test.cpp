@@ -2,10 +2,8 @@
 // the tolerance boundary, first-come order, idempotence, a cube soup, and every error.
 #include <cmath>
 #include <limits>
-#include <numeric>
 
 #include <gtest/gtest.h>
-#include <tbb/global_control.h>
 
 #include "normalkit/error.hpp"
 #include "normalkit/generate.hpp"
@@ -170,35 +168,6 @@ TEST(Weld, IcosphereSoupWeldsBackToTheIcosphere) {
     // icosphere numbers vertices in order of first use by the faces, as the weld does.
     ASSERT_EQ(weld.representatives.size(), sphere.positions.size()) << tolerance;
     for (std::size_t corner = 0; corner < soup.size(); ++corner) ASSERT_EQ(weld.remap[corner], sphere.indices[corner]);
-  }
-}
-
-// A million positions and more, on two threads, take the parallel exact weld (weld.cpp): the
-// same numbers as the sequential one on one thread, and the icosphere's own indices back.
-TEST(Weld, ParallelExactWeldGivesTheSequentialNumbers) {
-  const Mesh sphere = icosphere(8);  // 1,310,720 triangles: a soup of 3,932,160 corners
-  std::vector<Vec3> soup;
-  for (const std::uint32_t index : sphere.indices) soup.push_back(sphere.positions[index]);
-  ASSERT_GT(soup.size(), std::size_t(1) << 20);
-  auto weld_on = [](int threads, std::span<const Vec3> positions, double tolerance) {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-    return weld_vertices(positions, {.tolerance = tolerance});
-  };
-  const Weld parallel = weld_on(2, soup, 0);
-  ASSERT_EQ(parallel.representatives.size(), sphere.positions.size());
-  EXPECT_EQ(parallel.remap, sphere.indices);
-  // Scrambled, with -0.0 beside +0.0, so that first occurrences lie anywhere: as one thread.
-  std::vector<Vec3> scrambled(soup.size());
-  for (std::size_t c = 0; c < soup.size(); ++c) {
-    scrambled[c] = soup[(c * 2654435761u) % soup.size()];  // a bijection: the factor is prime to the size
-    if (c % 3 == 0 && scrambled[c].x == 0) scrambled[c].x = -0.0f;
-  }
-  ASSERT_EQ(std::gcd(std::size_t(2654435761u), soup.size()), 1u);
-  for (const double tolerance : {0.0, 1e-5}) {
-    const Weld two = weld_on(2, scrambled, tolerance), one = weld_on(1, scrambled, tolerance);
-    EXPECT_EQ(two.remap, one.remap) << tolerance;
-    EXPECT_EQ(two.representatives, one.representatives) << tolerance;
-    EXPECT_EQ(one.representatives.size(), sphere.positions.size());  // no two vertices are 1e-5 apart
   }
 }
 

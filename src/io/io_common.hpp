@@ -84,6 +84,15 @@ class Writer {
     const char* end = fmt::format_to(text, FMT_COMPILE("{}"), value);
     buffer_.append(text, std::size_t(end - text));
   }
+  // x, y and z as number() writes them, separated by single spaces (no space before or after):
+  // the coordinate triple of every text format's vertex, normal and facet lines.
+  void vector(const Vec3& v) {
+    number(v.x);
+    put(' ');
+    number(v.y);
+    put(' ');
+    number(v.z);
+  }
   // One character (a separator), without the call a one-byte append makes.
   void put(char c) { buffer_.push_back(c); }
   // An integer in decimal, by std::to_chars into a local array: through print's runtime format

@@ -982,11 +982,7 @@ void write_positions(io::Writer& file, const Mesh& mesh) {
   io::write_items(file, count, [&](io::Writer& out, std::size_t vertex) {
     const Vec3& p = mesh.positions[vertex];
     out.write("v ");
-    out.number(p.x);
-    out.write(" ");
-    out.number(p.y);
-    out.write(" ");
-    out.number(p.z);
+    out.vector(p);
     if (colours) {
       out.write(" ");
       out.number(colour_component(*red, vertex));
@@ -1011,11 +1007,7 @@ void write_texcoords_and_normals(io::Writer& file, const Mesh& mesh) {
   io::write_items(file, mesh.normals.size(), [&](io::Writer& out, std::size_t i) {
     const Vec3& n = mesh.normals[i];
     out.write("vn ");
-    out.number(n.x);
-    out.write(" ");
-    out.number(n.y);
-    out.write(" ");
-    out.number(n.z);
+    out.vector(n);
     out.write("\n");
   });
 }

@@ -612,14 +612,10 @@ void write_off(Writer& file, const Mesh& mesh) {
 
   io::write_items(file, vertex_count, [&](io::Writer& out, std::size_t vertex) {
     const Vec3& p = mesh.positions[vertex];
-    out.number(p.x);
-    write_space_number(out, p.y);
-    write_space_number(out, p.z);
+    out.vector(p);
     if (normals) {
-      const Vec3& n = mesh.normals[vertex];
-      write_space_number(out, n.x);
-      write_space_number(out, n.y);
-      write_space_number(out, n.z);
+      out.put(' ');
+      out.vector(mesh.normals[vertex]);
     }
     if (vertex_colours.count) write_colours(out, vertex_colours, vertex);
     if (texcoords) {

@@ -655,11 +655,7 @@ void write_ascii(io::Writer& out, const Mesh& mesh) {
   const MeshView view = mesh.view();
   io::write_items(out, view.face_count(), [&](io::Writer& text, std::size_t f) {
     auto vector = [&](const Vec3& v) {
-      text.number(v.x);
-      text.put(' ');
-      text.number(v.y);
-      text.put(' ');
-      text.number(v.z);
+      text.vector(v);
       text.put('\n');
     };
     for_face_triangles(mesh, view, f, [&](const Vec3& a, const Vec3& b, const Vec3& c) {

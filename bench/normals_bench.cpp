@@ -17,6 +17,12 @@
 //                     then renumbered in order of first use, like the spheres'. Skipped,
 //                     with a message, when the file is absent (NK_SHARED_DATA=DIR overrides
 //                     where shared/data is looked for).
+//   elephant-5.7M     ../shared/data/meshes/refined_elephant.off (a scan, 88,928 triangles in an
+//                     order unrelated to where they lie), subdivided three times, in first-use
+//                     vertex order: the real-scan mesh of the peer benchmark;
+//   elephant-5.7M-face-order  the same after `normalkit normals --reorder-faces`'s reordering
+//                     (vertex-cache face order, vertices in first use), whose cost is
+//                     vertex_cache_face_order/elephant-5.7M.
 // Each mesh is made once, on first use, and kept: making the 5.2 M sphere costs more than many
 // iterations of what is measured.
 //
@@ -42,13 +48,15 @@
 #include <unordered_map>
 
 #include "normalkit/corners.hpp"
+#include "normalkit/face_order.hpp"
 #include "normalkit/generate.hpp"
 #include "normalkit/normals.hpp"
+#include "normalkit/split.hpp"
 #include "normalkit/topology.hpp"
 
 namespace {
 
-enum class Source { Sphere, ShuffledSphere, RidgedGrid, Fandisk };
+enum class Source { Sphere, ShuffledSphere, RidgedGrid, Fandisk, Elephant, ElephantFaceOrder };
 
 struct MeshCase {
   std::string name;
@@ -62,6 +70,8 @@ const MeshCase mesh_cases[] = {
     {"sphere-5.2M-shuffled", 9, Source::ShuffledSphere},
     {"ridged-grid-5.1M", 1600, Source::RidgedGrid},
     {"fandisk-13M", 5, Source::Fandisk},
+    {"elephant-5.7M", 3, Source::Elephant},
+    {"elephant-5.7M-face-order", 3, Source::ElephantFaceOrder},
 };
 
 // The grid of the header: (n + 1)^2 vertices row by row, z a triangle wave of x with period
@@ -164,24 +174,41 @@ nk::Mesh in_first_use_order(nk::Mesh mesh) {
   return mesh;
 }
 
+// The faces in vertex-cache order and the vertices in first use by them: what
+// `normalkit normals --reorder-faces` computes on (normalkit/face_order.hpp).
+nk::Mesh in_face_order(nk::Mesh mesh) {
+  const std::vector<std::uint32_t> face_order = nk::vertex_cache_face_order(mesh.view());
+  mesh = nk::renumber_faces(std::move(mesh), face_order);
+  const std::vector<std::uint32_t> vertex_order = nk::first_use_order(mesh.view());
+  return nk::renumber_vertices(std::move(mesh), vertex_order);
+}
+
+// The shared-data file a mesh is made from (empty for the generated ones).
+std::filesystem::path source_file(const MeshCase& c) {
+  if (c.source == Source::Fandisk) return shared_data() / "meshes" / "fandisk.off";
+  if (c.source == Source::Elephant || c.source == Source::ElephantFaceOrder)
+    return shared_data() / "meshes" / "refined_elephant.off";
+  return {};
+}
+
 nk::Mesh make_mesh(const MeshCase& c) {
   switch (c.source) {
     case Source::Sphere: return nk::icosphere(c.level);
     case Source::ShuffledSphere: return nk::shuffle_vertices(nk::icosphere(c.level), 20240601);
     case Source::RidgedGrid: return ridged_grid(c.level);
-    case Source::Fandisk: {
-      nk::Mesh mesh = read_off(shared_data() / "meshes" / "fandisk.off");
+    case Source::Fandisk:
+    case Source::Elephant: {
+      nk::Mesh mesh = read_off(source_file(c));
       for (int i = 0; i < c.level && !mesh.indices.empty(); ++i) mesh = subdivide(mesh);
       return in_first_use_order(std::move(mesh));
     }
+    case Source::ElephantFaceOrder: return in_face_order(make_mesh({c.name, c.level, Source::Elephant}));
   }
   return {};
 }
 
 // The file-based meshes exist only beside the shared data.
-bool available(const MeshCase& c) {
-  return c.source != Source::Fandisk || std::filesystem::exists(shared_data() / "meshes" / "fandisk.off");
-}
+bool available(const MeshCase& c) { return source_file(c).empty() || std::filesystem::exists(source_file(c)); }
 
 // Built on first use and kept for the whole run; the topology likewise, for the reuse path.
 struct Prepared {
@@ -289,6 +316,17 @@ void topology_build(benchmark::State& state, const MeshCase& c, int threads) {
       std::int64_t((12.0 * faces + 12.0 * faces + 4.0 * double(mesh.vertex_count())) * double(state.iterations())));
 }
 
+// The face reordering of --reorder-faces itself (one thread: meshoptimizer's is sequential).
+void face_order(benchmark::State& state, const MeshCase& c) {
+  const nk::Mesh& mesh = prepared(c).mesh;
+  for (auto _ : state) {
+    const std::vector<std::uint32_t> order = nk::vertex_cache_face_order(mesh.view());
+    benchmark::DoNotOptimize(order.data());
+  }
+  state.counters["triangles/s"] =
+      benchmark::Counter(double(mesh.face_count()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 constexpr nk::Weighting all_weightings[] = {
     nk::Weighting::Area,
     nk::Weighting::Angle,
@@ -310,9 +348,11 @@ int main(int argc, char** argv) {
   for (const MeshCase& c : mesh_cases) {
     if (!available(c)) {
       std::fprintf(stderr, "nk_normals_bench: skipping %s: %s not found (set NK_SHARED_DATA to shared/data)\n",
-                   c.name.c_str(), (shared_data() / "meshes" / "fandisk.off").string().c_str());
+                   c.name.c_str(), source_file(c).string().c_str());
       continue;
     }
+    if (c.source == Source::Elephant)
+      add("vertex_cache_face_order/" + c.name, [&c](benchmark::State& s) { face_order(s, c); });
     for (int threads : {1, 2}) {
       const std::string suffix = "/threads:" + std::to_string(threads);
       add("face_normals/" + c.name + suffix, [&c, threads](benchmark::State& s) { face_normals(s, c, threads); });

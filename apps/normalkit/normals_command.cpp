@@ -6,10 +6,10 @@
 // vertices split where their corners' normals differ (split.hpp), so that any viewer shows the
 // sharp edges: faces keep their input order and corner order. Before the normals,
 // --weld-tolerance welds the mesh (weld.hpp), --orient repairs its winding (orient.hpp) and
-// --reorder renumbers the vertices for locality (split.hpp); --orient is the only option that
-// changes faces. After them, --weld merges the vertices whose whole tuple (position, normal,
-// texcoord, properties) is identical (merge_identical_vertices), so a triangle soup comes out
-// indexed: the cube as 8 vertices smooth, 24 with creases.
+// --reorder renumbers the vertices for locality (split.hpp) and --reorder-faces the faces too
+// (face_order.hpp); --orient and --reorder-faces are the only options that change faces. After them, --weld merges the
+// vertices whose whole tuple (position, normal, texcoord, properties) is identical (merge_identical_vertices), so a
+// triangle soup comes out indexed: the cube as 8 vertices smooth, 24 with creases.
 //
 // Everything the input held survives into OUT as far as OUT's format can store it; the normals
 // replace any the input had. --encoding chooses PLY's or STL's encoding (by default a PLY is
@@ -33,6 +33,7 @@
 #include "commands.hpp"
 #include "normalkit/corners.hpp"
 #include "normalkit/error.hpp"
+#include "normalkit/face_order.hpp"
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/io.hpp"
 #include "normalkit/normals.hpp"
@@ -63,6 +64,7 @@ struct NormalsArguments {
   std::optional<double> weld_tolerance;
   bool orient = false;
   bool reorder = false;
+  bool reorder_faces = false;
   std::string weighted_normal;  // the spec as given; empty: not given
   std::string encoding;         // --encoding as given; empty: the writer's default
 
@@ -153,6 +155,23 @@ void reorder_vertices(Mesh& mesh, std::vector<std::array<std::uint32_t, 2>>& sha
   std::vector<std::uint32_t> old_to_new(new_to_old.size());
   for (std::size_t n = 0; n < new_to_old.size(); ++n) old_to_new[new_to_old[n]] = std::uint32_t(n);
   for (auto& edge : sharp_edges) edge = {old_to_new[edge[0]], old_to_new[edge[1]]};
+}
+
+// --reorder-faces: the faces in vertex-cache order within their runs of equal material, group,
+// smoothing group and glTF primitive (face_order.hpp), the per-face list inputs moved with them,
+// then the vertices renumbered as --reorder does, since their old numbering follows the old face
+// order. It costs more than it saves in one normal computation; it pays for what reads the
+// mesh many times (a reused Topology, a GPU drawing it), docs/gpu-output-and-orientation.md.
+void reorder_faces_and_vertices(Mesh& mesh, ListedInputs& listed) {
+  const std::vector<std::uint32_t> new_to_old = vertex_cache_face_order(mesh);
+  mesh = renumber_faces(std::move(mesh), new_to_old);
+  for (std::vector<std::uint8_t>* per_face : {&listed.flat, &listed.strength}) {
+    if (per_face->empty()) continue;
+    std::vector<std::uint8_t> moved(per_face->size());
+    for (std::size_t n = 0; n < moved.size(); ++n) moved[n] = (*per_face)[new_to_old[n]];
+    *per_face = std::move(moved);
+  }
+  reorder_vertices(mesh, listed.sharp_edges);
 }
 
 SharpFeatures sharp_features(const NormalsArguments& arguments, const Mesh& mesh, const ListedInputs& listed) {
@@ -318,7 +337,9 @@ void run_normals(const NormalsArguments& arguments) {
     listed.strength = per_face_values(listed.face_strengths, arguments.face_strength_file, mesh.face_count(), 1);
   if (arguments.orient)
     summary.orientation = timings.run("orient", "orienting faces", [&] { return orient_mesh(mesh, arguments.weld); });
-  if (arguments.reorder)
+  if (arguments.reorder_faces)
+    timings.run("reorder", "reordering faces and vertices", [&] { reorder_faces_and_vertices(mesh, listed); });
+  else if (arguments.reorder)
     timings.run("reorder", "reordering vertices", [&] { reorder_vertices(mesh, listed.sharp_edges); });
   summary.input_vertices = mesh.vertex_count();
   summary.split_vertices = mesh.vertex_count();
@@ -446,6 +467,10 @@ Command add_normals_command(CLI::App& app) {
   command->add_flag("--reorder", arguments->reorder,
                     "Renumber vertices in order of first use by the faces (faster on scattered vertex orders; "
                     "faces keep their order)");
+  command->add_flag(
+      "--reorder-faces", arguments->reorder_faces,
+      "Reorder faces for vertex locality (vertex-cache order, within runs of equal material, group and "
+      "smoothing group), then renumber vertices as --reorder does; pays when the mesh is read many times");
   // face-influence and --face-strength only make sense together: each without the other is a
   // usage error, found once every option is parsed.
   command->final_callback([arguments] {

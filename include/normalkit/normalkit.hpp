@@ -4,6 +4,7 @@
 #include "normalkit/analysis.hpp"
 #include "normalkit/corners.hpp"
 #include "normalkit/error.hpp"
+#include "normalkit/face_order.hpp"
 #include "normalkit/generate.hpp"
 #include "normalkit/io.hpp"
 #include "normalkit/mesh.hpp"

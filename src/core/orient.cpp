@@ -27,6 +27,7 @@
 #include "face_corners.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/topology.hpp"
+#include "vertex_attributes.hpp"
 
 namespace nk {
 namespace {
@@ -391,13 +392,8 @@ void flip_corners(std::span<std::uint32_t> corner_values, std::span<const std::u
 void flip_faces(Mesh& mesh, std::span<const std::uint8_t> flip) {
   validate(mesh.view());
   check_flip_size(flip.size(), mesh.face_count());
-  auto check_parallel = [&](const std::vector<std::uint32_t>& values, const char* name) {
-    if (!values.empty() && values.size() != mesh.indices.size())
-      throw Error(std::string("flip_faces: ") + name + " has " + std::to_string(values.size()) +
-                  " entries, but there are " + std::to_string(mesh.indices.size()) + " corners");
-  };
-  check_parallel(mesh.normal_indices, "normal_indices");
-  check_parallel(mesh.texcoord_indices, "texcoord_indices");
+  detail::require_per_corner(mesh.normal_indices, mesh.indices.size(), "flip_faces", "normal_indices");
+  detail::require_per_corner(mesh.texcoord_indices, mesh.indices.size(), "flip_faces", "texcoord_indices");
   flip_corners(mesh.indices, mesh.face_offsets, flip);
   if (!mesh.normal_indices.empty()) flip_corners(mesh.normal_indices, mesh.face_offsets, flip);
   if (!mesh.texcoord_indices.empty()) flip_corners(mesh.texcoord_indices, mesh.face_offsets, flip);

@@ -189,11 +189,7 @@ void check_vertex_attributes(const Mesh& mesh, const std::string& caller) {
     throw Error(caller + ": " + std::to_string(mesh.texcoords.size()) + " texcoords without texcoord indices, but " +
                 std::to_string(vertex_count) + " vertices");
   for (const Property& property : mesh.vertex_properties) {
-    const bool fits = property.is_list ? property.list_offsets.size() == vertex_count + 1 &&
-                                             property.list_offsets.back() == property.values.size() &&
-                                             std::is_sorted(property.list_offsets.begin(), property.list_offsets.end())
-                                       : property.values.size() == vertex_count;
-    if (!fits)
+    if (!detail::holds_one_per_element(property, vertex_count))
       throw Error(caller + ": vertex property '" + property.name + "' does not hold one value per vertex (" +
                   std::to_string(vertex_count) + " vertices)");
   }

@@ -1,12 +1,16 @@
-// Internal to src/core: what split_vertices, merge_identical_vertices and apply_weld share when
-// they compare vertex attributes bit by bit and build a mesh's per-vertex arrays anew.
+// Internal to src/core: what split_vertices, merge_identical_vertices, apply_weld, flip_faces and
+// renumber_faces share when they check a mesh's per-element arrays, compare vertex attributes bit
+// by bit and build per-vertex or per-face arrays anew.
 #pragma once
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
+#include "normalkit/error.hpp"
 #include "normalkit/mesh.hpp"
 
 namespace nk::detail {
@@ -24,6 +28,22 @@ inline std::uint64_t mix(std::uint64_t h) {
   h *= 0xc4ceb9fe1a85ec53ULL;
   h ^= h >> 33;
   return h;
+}
+
+// Whether a property holds one value, or one list, per element of `count` (vertices or faces).
+inline bool holds_one_per_element(const Property& property, std::size_t count) {
+  if (!property.is_list) return property.values.size() == count;
+  return property.list_offsets.size() == count + 1 && property.list_offsets.back() == property.values.size() &&
+         std::is_sorted(property.list_offsets.begin(), property.list_offsets.end());
+}
+
+// A per-corner stream (normal_indices, texcoord_indices) is empty or has one entry per corner;
+// else nk::Error "CALLER: NAME has N entries, but there are M corners".
+inline void require_per_corner(const std::vector<std::uint32_t>& values, std::size_t corners, const char* caller,
+                               const char* name) {
+  if (!values.empty() && values.size() != corners)
+    throw Error(std::string(caller) + ": " + name + " has " + std::to_string(values.size()) +
+                " entries, but there are " + std::to_string(corners) + " corners");
 }
 
 // result[n] = values[new_to_old[n]].

@@ -45,6 +45,24 @@ struct Weld {
 // negative or not finite.
 Weld weld_vertices(std::span<const Vec3> positions, const WeldOptions& options = {});
 
+// Positions inside larger records, as a binary file lays them out (a mapped file, read in place):
+// record r starts at data + r * record_bytes and holds per_record positions of three floats in
+// the machine's byte order, the first at byte `offset` of the record and the others right after
+// it, with no alignment needed. A binary STL's corners are {file + 84, triangles, 50, 12, 3}.
+struct PositionRecords {
+  const std::byte* data = nullptr;
+  std::size_t records = 0;
+  std::size_t record_bytes = 0;
+  std::size_t offset = 0;
+  std::size_t per_record = 1;
+  std::size_t size() const { return records * per_record; }
+};
+
+// weld_vertices of the positions in `records` (position i is record i / per_record's position
+// i % per_record), without copying them out first. Also nk::Error when there are records that
+// cannot hold their positions (record_bytes < offset + 12 * per_record, or per_record 0).
+Weld weld_position_records(const PositionRecords& records, const WeldOptions& options = {});
+
 // Rewrites `mesh` through a weld of its positions: positions become those of the representatives,
 // indices are mapped through remap, and every per-vertex attribute (normals, texcoords and
 // vertex_properties stored per vertex) keeps the value of the representative. Per-corner

@@ -41,6 +41,48 @@ using detail::mix;
 
 constexpr std::uint32_t empty_slot = std::numeric_limits<std::uint32_t>::max();
 
+// --- where positions come from ------------------------------------------------------------
+
+// The weld reads positions through one of two sources: a span of Vec3, or positions inside
+// records (PositionRecords, a binary file's layout). Each gives size(), at(i) for the few random
+// reads, and a Cursor for the reads in order, which is all the hot loops do (no division per
+// position for the records).
+struct SpanSource {
+  std::span<const Vec3> positions;
+  std::size_t size() const { return positions.size(); }
+  Vec3 at(std::size_t i) const { return positions[i]; }
+  struct Cursor {
+    const Vec3* next_position;
+    Vec3 next() { return *next_position++; }
+  };
+  Cursor cursor() const { return {positions.data()}; }
+};
+
+struct RecordSource {
+  PositionRecords records;
+  std::size_t size() const { return records.size(); }
+  Vec3 at(std::size_t i) const {
+    return load(records.data + (i / records.per_record) * records.record_bytes + records.offset +
+                (i % records.per_record) * sizeof(Vec3));
+  }
+  struct Cursor {
+    const std::byte* record;
+    std::size_t k;
+    const PositionRecords* layout;
+    Vec3 next() {
+      const Vec3 p = load(record + layout->offset + k * sizeof(Vec3));
+      if (++k == layout->per_record) k = 0, record += layout->record_bytes;
+      return p;
+    }
+  };
+  Cursor cursor() const { return {records.data, 0, &records}; }
+  static Vec3 load(const std::byte* at) {
+    Vec3 p;
+    std::memcpy(&p, at, sizeof(Vec3));  // records need not be aligned
+    return p;
+  }
+};
+
 // --- validation ---------------------------------------------------------------------------
 
 struct Bounds {
@@ -56,9 +98,11 @@ std::string describe(const Vec3& p) {
   return "(" + std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) + ")";
 }
 
-void require_finite(std::span<const Vec3> positions) {
+template <typename Source>
+void require_finite(const Source& positions) {
+  auto cursor = positions.cursor();
   for (std::size_t v = 0; v < positions.size(); ++v) {
-    const Vec3& p = positions[v];
+    const Vec3 p = cursor.next();
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
       throw Error("weld: position of vertex " + std::to_string(v) + " is not finite " + describe(p));
   }
@@ -69,14 +113,17 @@ void require_valid_tolerance(double tolerance) {
     throw Error("weld: tolerance must be finite and >= 0, got " + std::to_string(tolerance));
 }
 
-Bounds bounds_of(std::span<const Vec3> positions) {
+template <typename Source>
+Bounds bounds_of(const Source& positions) {
   Bounds bounds;
-  if (positions.empty()) return bounds;
+  if (positions.size() == 0) return bounds;
   for (int axis = 0; axis < 3; ++axis) {
     bounds.min[axis] = std::numeric_limits<double>::infinity();
     bounds.max[axis] = -std::numeric_limits<double>::infinity();
   }
-  for (const Vec3& p : positions) {
+  auto cursor = positions.cursor();
+  for (std::size_t v = 0; v < positions.size(); ++v) {
+    const Vec3 p = cursor.next();
     const double c[3] = {p.x, p.y, p.z};
     for (int axis = 0; axis < 3; ++axis) {
       bounds.min[axis] = std::min(bounds.min[axis], c[axis]);
@@ -164,18 +211,21 @@ class PositionTable {
 // welded mesh all. Sizing the table right saves its regrowth, and sizing it no bigger than
 // needed saves touching fresh memory, which on the virtual machines we measured on costs more
 // than the hashing itself.
-std::size_t estimate_distinct(std::span<const Vec3> positions) {
+template <typename Source>
+std::size_t estimate_distinct(const Source& positions) {
   const std::size_t sample = std::min<std::size_t>(positions.size(), 1 << 16);
   PositionTable table(sample);
+  auto cursor = positions.cursor();
   for (std::size_t v = 0; v < sample; ++v) {
-    const PositionKey key = key_of(positions[v]);
+    const PositionKey key = key_of(cursor.next());
     table.find_or_insert(key, hash_of(key));
   }
   if (sample == 0) return 0;
   return static_cast<std::size_t>(double(table.size()) / double(sample) * double(positions.size()) * 1.25) + 16;
 }
 
-Weld weld_exact(std::span<const Vec3> positions) {
+template <typename Source>
+Weld weld_exact(const Source& positions) {
   const std::size_t count = positions.size();
   Weld weld;
   weld.remap.resize(count);
@@ -183,24 +233,27 @@ Weld weld_exact(std::span<const Vec3> positions) {
   weld.representatives.reserve(expected);
   PositionTable table(expected);
 
-  // Hashes are computed `slot_lookahead` vertices early; a ring buffer holds them until use.
+  // Keys are computed `slot_lookahead` vertices early (through a cursor of their own); a ring
+  // buffer holds them and their hashes until use.
   constexpr std::size_t slot_lookahead = 16, key_lookahead = 8, ring = 16;
   static_assert(slot_lookahead <= ring && key_lookahead < slot_lookahead);
+  std::array<PositionKey, ring> keys{};
   std::array<std::uint64_t, ring> hashes{};
-  for (std::size_t v = 0; v < std::min(count, slot_lookahead); ++v) {
-    hashes[v % ring] = hash_of(key_of(positions[v]));
+  auto ahead = positions.cursor();
+  auto look_ahead = [&](std::size_t v) {
+    keys[v % ring] = key_of(ahead.next());
+    hashes[v % ring] = hash_of(keys[v % ring]);
     table.prefetch_slot(hashes[v % ring]);
-  }
+  };
+  for (std::size_t v = 0; v < std::min(count, slot_lookahead); ++v) look_ahead(v);
 
   for (std::size_t v = 0; v < count; ++v) {
     if (v + key_lookahead < count) table.prefetch_key(hashes[(v + key_lookahead) % ring]);
+    const PositionKey key = keys[v % ring];
     const std::uint64_t hash = hashes[v % ring];
-    if (v + slot_lookahead < count) {
-      hashes[(v + slot_lookahead) % ring] = hash_of(key_of(positions[v + slot_lookahead]));
-      table.prefetch_slot(hashes[(v + slot_lookahead) % ring]);
-    }
+    if (v + slot_lookahead < count) look_ahead(v + slot_lookahead);
     const std::size_t before = table.size();
-    const std::uint32_t vertex = table.find_or_insert(key_of(positions[v]), hash);
+    const std::uint32_t vertex = table.find_or_insert(key, hash);
     if (table.size() != before) weld.representatives.push_back(static_cast<std::uint32_t>(v));
     weld.remap[v] = vertex;
   }
@@ -374,11 +427,12 @@ Weld weld_within(std::span<const Vec3> positions, const Bounds& bounds, double r
 // reach then are the same ones, plus newer ones with higher numbers that the lowest-number rule
 // ignores. So the tolerance rule runs on the distinct positions only (a sixth of a soup's
 // corners) and the two welds are composed.
-Weld weld_tolerant(std::span<const Vec3> positions, const Bounds& bounds, double reach) {
+template <typename Source>
+Weld weld_tolerant(const Source& positions, const Bounds& bounds, double reach) {
   Weld exact = weld_exact(positions);
   std::vector<Vec3> distinct;
   distinct.reserve(exact.representatives.size());
-  for (const std::uint32_t old_vertex : exact.representatives) distinct.push_back(positions[old_vertex]);
+  for (const std::uint32_t old_vertex : exact.representatives) distinct.push_back(positions.at(old_vertex));
   const Weld within = weld_within(distinct, bounds, reach);
   for (std::uint32_t& vertex : exact.remap) vertex = within.remap[vertex];
   std::vector<std::uint32_t> representatives;
@@ -401,9 +455,9 @@ void require_per_vertex(const Property& property, std::size_t vertex_count) {
     throw Error("apply_weld: vertex list property '" + property.name + "' does not hold one list per vertex");
 }
 
-}  // namespace
-
-Weld weld_vertices(std::span<const Vec3> positions, const WeldOptions& options) {
+// The weld of either source (weld_vertices).
+template <typename Source>
+Weld weld_source(const Source& positions, const WeldOptions& options) {
   require_valid_tolerance(options.tolerance);
   if (positions.size() > std::numeric_limits<std::uint32_t>::max())
     throw Error("weld: " + std::to_string(positions.size()) + " vertices do not fit 32-bit indices");
@@ -414,6 +468,21 @@ Weld weld_vertices(std::span<const Vec3> positions, const WeldOptions& options) 
   // All positions equal (or one vertex): the diagonal is zero and only equal positions exist.
   if (!(reach > 0) || !std::isfinite(reach)) return weld_exact(positions);
   return weld_tolerant(positions, bounds, reach);
+}
+
+}  // namespace
+
+Weld weld_vertices(std::span<const Vec3> positions, const WeldOptions& options) {
+  return weld_source(SpanSource{positions}, options);
+}
+
+Weld weld_position_records(const PositionRecords& positions, const WeldOptions& options) {
+  const bool fits =
+      positions.per_record > 0 && positions.record_bytes >= positions.offset + positions.per_record * sizeof(Vec3);
+  if (positions.records > 0 && !fits)
+    throw Error("weld: records of " + std::to_string(positions.record_bytes) + " bytes cannot hold " +
+                std::to_string(positions.per_record) + " positions from byte " + std::to_string(positions.offset));
+  return weld_source(RecordSource{positions}, options);
 }
 
 void apply_weld(const Weld& weld, Mesh& mesh) {

@@ -59,7 +59,7 @@ std::uint16_t load_u16_le(const char* from) {
   if constexpr (std::endian::native == std::endian::big) value = __builtin_bswap16(value);
   return value;
 }
-// Only the big-endian branch of read_binary calls it (clang notes it as unused elsewhere).
+// Only the big-endian branch of load_corners calls it (clang notes it as unused elsewhere).
 [[maybe_unused]] float load_float_le(const char* from) { return std::bit_cast<float>(load_u32_le(from)); }
 
 void store_u32_le(char* to, std::uint32_t value) {
@@ -146,36 +146,58 @@ struct Soup {
   std::vector<std::string> names;         // header text or solid names
 };
 
-Soup read_binary(std::string_view bytes, const std::string& name) {
-  const std::size_t triangles = load_u32_le(bytes.data() + header_size);
-  Soup soup;
-  const std::string_view header = trimmed(bytes.substr(0, header_size));
-  if (!header.empty()) soup.names.emplace_back(header);
-  // reserve + insert rather than resize: no zero-filling of arrays about to be overwritten.
-  soup.corners.reserve(3 * triangles);
-  soup.attributes.reserve(triangles);
+// The corner positions of binary record t, in file order (three float32 each from byte 12).
+void load_corners(const char* record, Vec3 corners[3]) {
+  if constexpr (std::endian::native == std::endian::little) {
+    std::memcpy(corners, record + 12, 36);
+  } else {
+    for (std::size_t k = 0; k < 9; ++k) (&corners[k / 3].x)[k % 3] = load_float_le(record + 12 + 4 * k);
+  }
+}
+
+// Every corner coordinate of the records finite, or the first one that is not named by its byte.
+void check_finite_records(std::string_view bytes, const std::string& name, std::size_t triangles) {
   const char* records = bytes.data() + first_record;
   for (std::size_t t = 0; t < triangles; ++t) {
-    const char* record = records + t * record_size;
     Vec3 corners[3];
-    if constexpr (std::endian::native == std::endian::little) {
-      std::memcpy(corners, record + 12, 36);
-    } else {
-      for (std::size_t k = 0; k < 9; ++k) (&corners[k / 3].x)[k % 3] = load_float_le(record + 12 + 4 * k);
+    load_corners(records + t * record_size, corners);
+    for (std::size_t k = 0; k < 3; ++k) {
+      const Vec3& p = corners[k];
+      if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) continue;
+      const std::size_t axis = !std::isfinite(p.x) ? 0 : !std::isfinite(p.y) ? 1 : 2;
+      io::fail_at_byte(name, first_record + t * record_size + 12 + 12 * k + 4 * axis,
+                       fmt::format("vertex {} of triangle {} is not finite ({}, {}, {})", k, t, p.x, p.y, p.z));
     }
+  }
+}
+
+std::vector<std::string> header_names(std::string_view bytes) {
+  const std::string_view header = trimmed(bytes.substr(0, header_size));
+  if (header.empty()) return {};
+  return {std::string(header)};
+}
+
+std::vector<std::uint16_t> record_attributes(std::string_view bytes, std::size_t triangles) {
+  std::vector<std::uint16_t> attributes(triangles);
+  const char* records = bytes.data() + first_record;
+  for (std::size_t t = 0; t < triangles; ++t) attributes[t] = load_u16_le(records + t * record_size + 48);
+  return attributes;
+}
+
+Soup read_binary(std::string_view bytes, const std::string& name) {
+  const std::size_t triangles = load_u32_le(bytes.data() + header_size);
+  check_finite_records(bytes, name, triangles);
+  Soup soup;
+  soup.names = header_names(bytes);
+  // reserve + insert rather than resize: no zero-filling of an array about to be overwritten.
+  soup.corners.reserve(3 * triangles);
+  const char* records = bytes.data() + first_record;
+  for (std::size_t t = 0; t < triangles; ++t) {
+    Vec3 corners[3];
+    load_corners(records + t * record_size, corners);
     soup.corners.insert(soup.corners.end(), corners, corners + 3);
-    soup.attributes.push_back(load_u16_le(record + 48));
   }
-  // Validation after the copy keeps the copy loop tight; the first bad value is then located.
-  for (std::size_t c = 0; c < soup.corners.size(); ++c) {
-    const Vec3& p = soup.corners[c];
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) continue;
-    const float coordinates[3] = {p.x, p.y, p.z};
-    const std::size_t axis = !std::isfinite(p.x) ? 0 : !std::isfinite(p.y) ? 1 : 2;
-    io::fail_at_byte(name, first_record + (c / 3) * record_size + 12 + 12 * (c % 3) + 4 * axis,
-                     fmt::format("vertex {} of triangle {} is not finite ({}, {}, {})", c % 3, c / 3, coordinates[0],
-                                 coordinates[1], coordinates[2]));
-  }
+  soup.attributes = record_attributes(bytes, triangles);
   return soup;
 }
 
@@ -469,6 +491,20 @@ std::optional<Soup> read_ascii_in_chunks(std::string_view bytes, std::size_t chu
 
 // --- from soup to mesh --------------------------------------------------------------------
 
+// Face property "attribute" when some triangle has a nonzero attribute word, and the names as
+// comments.
+void add_attributes_and_names(Mesh& mesh, const std::vector<std::uint16_t>& attributes,
+                              std::vector<std::string> names) {
+  if (std::any_of(attributes.begin(), attributes.end(), [](std::uint16_t a) { return a != 0; })) {
+    Property attribute;
+    attribute.name = "attribute";
+    attribute.type = ScalarType::UInt16;
+    attribute.values.assign(attributes.begin(), attributes.end());
+    mesh.face_properties.push_back(std::move(attribute));
+  }
+  mesh.comments = std::move(names);
+}
+
 Mesh mesh_from_soup(Soup soup, const ReadOptions& options) {
   Mesh mesh;
   if (soup.corners.size() > std::numeric_limits<std::uint32_t>::max())
@@ -483,14 +519,29 @@ Mesh mesh_from_soup(Soup soup, const ReadOptions& options) {
     mesh.indices.resize(mesh.positions.size());
     for (std::size_t c = 0; c < mesh.indices.size(); ++c) mesh.indices[c] = static_cast<std::uint32_t>(c);
   }
-  if (std::any_of(soup.attributes.begin(), soup.attributes.end(), [](std::uint16_t a) { return a != 0; })) {
-    Property attribute;
-    attribute.name = "attribute";
-    attribute.type = ScalarType::UInt16;
-    attribute.values.assign(soup.attributes.begin(), soup.attributes.end());
-    mesh.face_properties.push_back(std::move(attribute));
+  add_attributes_and_names(mesh, soup.attributes, std::move(soup.names));
+  return mesh;
+}
+
+// A binary STL welded where it lies (little-endian machines): the weld reads the corners from
+// the mapped records (nk::weld_position_records), so the 36-byte-per-triangle soup of
+// read_binary is never made. The same mesh as mesh_from_soup(read_binary(...)).
+Mesh read_binary_welded(std::string_view bytes, const std::string& name, const ReadOptions& options) {
+  const std::size_t triangles = load_u32_le(bytes.data() + header_size);
+  if (3 * triangles > std::numeric_limits<std::uint32_t>::max())
+    throw Error("STL: too many triangles for 32-bit indices");
+  check_finite_records(bytes, name, triangles);
+  const auto* records = reinterpret_cast<const std::byte*>(bytes.data() + first_record);
+  Weld weld =
+      weld_position_records({records, triangles, record_size, 12, 3}, {.tolerance = options.stl_weld_tolerance});
+  Mesh mesh;
+  mesh.positions.resize(weld.representatives.size());
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    const std::size_t corner = weld.representatives[v];
+    std::memcpy(&mesh.positions[v], records + (corner / 3) * record_size + 12 + 12 * (corner % 3), sizeof(Vec3));
   }
-  mesh.comments = std::move(soup.names);
+  mesh.indices = std::move(weld.remap);
+  add_attributes_and_names(mesh, record_attributes(bytes, triangles), header_names(bytes));
   return mesh;
 }
 
@@ -498,7 +549,8 @@ Mesh mesh_from_soup(Soup soup, const ReadOptions& options) {
 
 Mesh read_stl(std::string_view bytes, const std::string& name, const ReadOptions& options) {
   if (detect_encoding(bytes, name) == Encoding::Binary) {
-    Mesh mesh = mesh_from_soup(read_binary(bytes, name), options);
+    const bool in_place = std::endian::native == std::endian::little && options.weld_stl;
+    Mesh mesh = in_place ? read_binary_welded(bytes, name, options) : mesh_from_soup(read_binary(bytes, name), options);
     mesh.source_encoding = "binary_little_endian";
     return mesh;
   }

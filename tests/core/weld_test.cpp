@@ -1,6 +1,8 @@
-// Tests of nk::weld_vertices and nk::apply_weld: exact welding (including the two zeros),
-// the tolerance boundary, first-come order, idempotence, a cube soup, and every error.
+// Tests of nk::weld_vertices, nk::weld_position_records and nk::apply_weld: exact welding
+// (including the two zeros), the tolerance boundary, first-come order, idempotence, a cube soup,
+// positions read in place from records of several layouts, and every error.
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include <gtest/gtest.h>
@@ -193,6 +195,59 @@ TEST(Weld, RejectsBadTolerances) {
   EXPECT_EQ(error_of([&] { weld_vertices(positions, {.tolerance = std::nan("")}); }),
             "weld: tolerance must be finite and >= 0, got nan");
   EXPECT_NO_THROW(weld_vertices(positions, {.tolerance = -0.0}));
+}
+
+// The positions laid into records of `record_bytes` bytes, `per_record` positions from byte
+// `offset` of each, every other byte 0xA5 (so a read of the wrong bytes shows).
+std::vector<std::byte> as_records(const std::vector<Vec3>& positions, std::size_t record_bytes, std::size_t offset,
+                                  std::size_t per_record) {
+  const std::size_t records = (positions.size() + per_record - 1) / per_record;
+  std::vector<std::byte> bytes(records * record_bytes + 1, std::byte{0xA5});
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    std::memcpy(bytes.data() + 1 + (i / per_record) * record_bytes + offset + (i % per_record) * sizeof(Vec3),
+                &positions[i], sizeof(Vec3));
+  return bytes;  // from byte 1: unaligned
+}
+
+TEST(WeldPositionRecords, TheSameWeldAsTheSpanInEveryLayout) {
+  const Mesh sphere = icosphere(4);
+  std::vector<Vec3> soup;
+  for (const std::uint32_t index : sphere.indices) soup.push_back(sphere.positions[index]);
+  struct Layout {
+    std::size_t record_bytes, offset, per_record;
+  };
+  for (const Layout layout : {Layout{50, 12, 3}, Layout{16, 4, 1}, Layout{30, 3, 2}, Layout{12, 0, 1}}) {
+    const std::vector<std::byte> bytes = as_records(soup, layout.record_bytes, layout.offset, layout.per_record);
+    const PositionRecords records{bytes.data() + 1, soup.size() / layout.per_record, layout.record_bytes, layout.offset,
+                                  layout.per_record};
+    ASSERT_EQ(records.size(), soup.size());
+    for (const double tolerance : {0.0, 1e-4, 0.05}) {
+      SCOPED_TRACE(testing::Message() << "record " << layout.record_bytes << " tolerance " << tolerance);
+      const Weld expected = weld_vertices(soup, {.tolerance = tolerance});
+      const Weld weld = weld_position_records(records, {.tolerance = tolerance});
+      EXPECT_EQ(weld.remap, expected.remap);
+      EXPECT_EQ(weld.representatives, expected.representatives);
+    }
+  }
+  EXPECT_EQ(weld_position_records({}).remap.size(), 0u);
+}
+
+TEST(WeldPositionRecords, RejectsRecordsTooSmallAndNonFinitePositions) {
+  const std::vector<std::byte> bytes(100);
+  EXPECT_EQ(error_of([&] {
+              weld_position_records({bytes.data(), 2, 30, 12, 2});
+            }),
+            "weld: records of 30 bytes cannot hold 2 positions from byte 12");
+  EXPECT_EQ(error_of([&] {
+              weld_position_records({bytes.data(), 2, 30, 0, 0});
+            }),
+            "weld: records of 30 bytes cannot hold 0 positions from byte 0");
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const std::vector<std::byte> records = as_records({{0, 0, 0}, {1, 2, 3}, {4, nan, 6}}, 50, 12, 3);
+  EXPECT_EQ(error_of([&] {
+              weld_position_records({records.data() + 1, 1, 50, 12, 3});
+            }),
+            "weld: position of vertex 2 is not finite (4.000000, nan, 6.000000)");
 }
 
 TEST(ApplyWeld, CarriesPerVertexAttributesOfRepresentatives) {

@@ -14,7 +14,9 @@
 #include <gtest/gtest.h>
 
 #include "normalkit/error.hpp"
+#include "normalkit/generate.hpp"
 #include "normalkit/io.hpp"
+#include "normalkit/weld.hpp"
 #include "test_support.hpp"
 
 namespace nk {
@@ -153,6 +155,32 @@ TEST(StlRead, ToleranceWeld) {
   EXPECT_EQ(welded.indices, (Indices{0, 1, 2, 1, 3, 2}));
   EXPECT_EQ(error_of([&] { read_stl(binary_stl("", near), "near.stl", {.stl_weld_tolerance = -1}); }),
             "weld: tolerance must be finite and >= 0, got -1.000000");
+}
+
+TEST(StlRead, BinaryWeldedInPlaceIsTheSoupWelded) {
+  // read_stl welds a binary file where it lies (weld_position_records over the mapped records);
+  // the unwelded soup welded afterwards must give the same mesh.
+  const Mesh sphere = icosphere(3);
+  std::vector<Triangle> triangles;
+  for (std::size_t f = 0; f < sphere.face_count(); ++f)
+    triangles.push_back({{0, 0, 0},
+                         sphere.positions[sphere.indices[3 * f]],
+                         sphere.positions[sphere.indices[3 * f + 1]],
+                         sphere.positions[sphere.indices[3 * f + 2]],
+                         std::uint16_t(f % 3)});
+  const std::string bytes = binary_stl("sphere", triangles);
+  for (const double tolerance : {0.0, 1e-3}) {
+    SCOPED_TRACE(tolerance);
+    const Mesh in_place = read_stl(bytes, "sphere.stl", {.stl_weld_tolerance = tolerance});
+    Mesh soup = read_stl(bytes, "sphere.stl", {.weld_stl = false});
+    apply_weld(weld_vertices(soup.positions, {.tolerance = tolerance}), soup);
+    EXPECT_EQ(in_place.positions, soup.positions);
+    EXPECT_EQ(in_place.indices, soup.indices);
+    ASSERT_EQ(in_place.face_properties.size(), 1u);
+    EXPECT_EQ(in_place.face_properties[0].values, soup.face_properties[0].values);
+    EXPECT_EQ(in_place.comments, soup.comments);
+  }
+  EXPECT_EQ(read_stl(bytes, "sphere.stl").positions.size(), sphere.positions.size());
 }
 
 // ---- writing ------------------------------------------------------------------------------

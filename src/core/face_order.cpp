@@ -30,8 +30,8 @@ namespace {
 
 constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
 
-// How often the FIFO cache of Tipsify holds a vertex; meshoptimizer's documentation suggests a
-// size below the GPU's (16 is its example), and a larger one gave the CPU kernels nothing more.
+// The size of the FIFO cache Tipsify models. meshoptimizer's documentation asks for one below the
+// GPU's; 16 is the usual choice. Not tuned: the CPU kernels were measured after 16 only.
 constexpr unsigned cache_size = 16;
 
 using Triangle = std::array<std::uint32_t, 3>;

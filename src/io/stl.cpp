@@ -16,7 +16,8 @@
 //
 // What survives a read (docs/io-ply-stl.md):
 //   - positions: welded into shared vertices when ReadOptions::weld_stl (the default), with
-//     nk::weld_vertices and ReadOptions::stl_weld_tolerance; three vertices per triangle otherwise;
+//     ReadOptions::stl_weld_tolerance (a binary file in place, nk::weld_position_records over its
+//     records; ascii through a soup, nk::weld_vertices); three vertices per triangle otherwise;
 //   - facet normals are NOT kept: files in the wild often hold zero, stale or flipped ones, and
 //     every consumer recomputes them (write_stl does, from the positions);
 //   - the attribute word: face property "attribute" (uint16) when any triangle has a nonzero one;
@@ -146,7 +147,7 @@ struct Soup {
   std::vector<std::string> names;         // header text or solid names
 };
 
-// The corner positions of binary record t, in file order (three float32 each from byte 12).
+// The corner positions of a binary record, in file order (three float32 each from byte 12).
 void load_corners(const char* record, Vec3 corners[3]) {
   if constexpr (std::endian::native == std::endian::little) {
     std::memcpy(corners, record + 12, 36);

@@ -1,6 +1,7 @@
 // `normalkit normals --reorder-faces`: the faces come out in vertex-cache order, the same faces
-// with the same corners and normals, materials switched as often as in the input, and the per-face
-// list files (--flat-faces) still naming the faces they named in the input.
+// with the same corners and normals, materials switched as often as in the input, glTF primitives
+// keeping their faces, and the per-face list files (--flat-faces) still naming the faces they
+// named in the input.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -143,6 +144,51 @@ TEST_F(ReorderFacesCli, FlatFacesFollowTheirFaces) {
     }
   }
   EXPECT_EQ(found, 3u);
+}
+
+// A face of a glTF-read mesh: its primitive, its corners' positions, then their normals, the
+// corners rotated to start at the smallest position.
+using PrimitiveFace = std::array<float, 19>;
+
+std::vector<PrimitiveFace> primitive_faces(const nk::Mesh& mesh) {
+  const auto primitive = std::find_if(mesh.face_properties.begin(), mesh.face_properties.end(),
+                                      [](const nk::Property& p) { return p.name == "gltf_primitive"; });
+  std::vector<PrimitiveFace> faces;
+  if (primitive == mesh.face_properties.end()) return faces;
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+    std::array<std::array<float, 6>, 3> corners;
+    for (int k = 0; k < 3; ++k) {
+      const nk::Vec3 &p = mesh.positions[mesh.indices[3 * f + k]], &n = mesh.normals[mesh.indices[3 * f + k]];
+      corners[k] = {p.x, p.y, p.z, n.x, n.y, n.z};
+    }
+    std::rotate(corners.begin(), std::min_element(corners.begin(), corners.end()), corners.end());
+    PrimitiveFace face;
+    face[0] = float(primitive->values[f]);
+    for (int k = 0; k < 9; ++k) face[1 + k] = corners[k / 3][k % 3], face[10 + k] = corners[k / 3][3 + k % 3];
+    faces.push_back(face);
+  }
+  return faces;
+}
+
+TEST_F(ReorderFacesCli, GltfPrimitivesKeepTheirFacesAndNormals) {
+  NK_REQUIRE_DATA("gltf-with-tangents/NormalTangentMirrorTest.glb");
+  const std::string input = nk::test::shared_data("gltf-with-tangents/NormalTangentMirrorTest.glb").string();
+  ASSERT_EQ(nk::test::run_cli("normals " + input + " -o " + path("plain.glb")).exit_code, 0);
+  const CliRun run = nk::test::run_cli("normals " + input + " -o " + path("reordered.glb") + " --reorder-faces");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  std::vector<PrimitiveFace> plain = primitive_faces(nk::read_mesh(path("plain.glb")));
+  std::vector<PrimitiveFace> reordered = primitive_faces(nk::read_mesh(path("reordered.glb")));
+  ASSERT_EQ(reordered.size(), plain.size());
+  ASSERT_GT(plain.size(), 5000u);
+  EXPECT_NE(reordered, plain);  // the order changed
+  // The same faces in the same primitives, with the same corner normals up to the rounding of
+  // another summation order: sorted, they agree entry by entry.
+  std::sort(plain.begin(), plain.end());
+  std::sort(reordered.begin(), reordered.end());
+  for (std::size_t i = 0; i < plain.size(); ++i) {
+    for (int k = 0; k < 10; ++k) ASSERT_EQ(reordered[i][k], plain[i][k]) << "face " << i;  // primitive, positions
+    for (int k = 10; k < 19; ++k) ASSERT_NEAR(reordered[i][k], plain[i][k], 1e-5) << "face " << i;
+  }
 }
 
 }  // namespace

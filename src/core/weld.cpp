@@ -9,7 +9,8 @@
 // a key to its new vertex; the keys of the new vertices live in one compact array, so a probe
 // costs one random access to the table and one to that array, and nothing is allocated per
 // vertex. Both accesses are random by nature, so the loop prefetches a vertex's slot sixteen
-// vertices ahead and the key that slot names eight ahead. The table is sized from the share of
+// vertices ahead and the key that slot names eight ahead. Before the table, 1024 buckets of the
+// last vertex found (RecentPositions, in L1) answer most of a soup's repeats. The table is sized from the share of
 // distinct positions in the first 64K: on the virtual machines we measured on, first-touching
 // fresh memory costs more than the hashing itself (docs/io-ply-stl.md has the numbers).
 //
@@ -224,6 +225,32 @@ std::size_t estimate_distinct(const Source& positions) {
   return static_cast<std::size_t>(double(table.size()) / double(sample) * double(positions.size()) * 1.25) + 16;
 }
 
+// The vertex last found for each of 1024 hash buckets (16 KiB, in L1). In a soup the corners of
+// neighbouring faces repeat the same positions: on the 5.2 M sphere's soup 81% of the corners,
+// and 77% on the subdivided elephant's, find their vertex here without the table's two random
+// accesses (a soup has five repeats in six corners). An entry holds what the table answered for
+// its key, so the weld is the same.
+class RecentPositions {
+ public:
+  // The vertex of key if it is the one remembered in its bucket, else empty_slot.
+  std::uint32_t find(const PositionKey& key, std::uint64_t hash) const {
+    const Entry& entry = entries_[bucket(hash)];
+    return entry.key == key ? entry.vertex : empty_slot;
+  }
+  void remember(const PositionKey& key, std::uint64_t hash, std::uint32_t vertex) {
+    entries_[bucket(hash)] = {key, vertex};
+  }
+
+ private:
+  struct Entry {
+    PositionKey key{};
+    std::uint32_t vertex = empty_slot;  // empty_slot: no key yet (then find answers empty_slot)
+  };
+  // The hash's top bits: the table uses its low ones.
+  static std::size_t bucket(std::uint64_t hash) { return std::size_t(hash >> 54); }
+  std::array<Entry, 1024> entries_{};
+};
+
 template <typename Source>
 Weld weld_exact(const Source& positions) {
   const std::size_t count = positions.size();
@@ -232,29 +259,39 @@ Weld weld_exact(const Source& positions) {
   const std::size_t expected = std::min(count, estimate_distinct(positions));
   weld.representatives.reserve(expected);
   PositionTable table(expected);
+  RecentPositions recent;
 
   // Keys are computed `slot_lookahead` vertices early (through a cursor of their own); a ring
-  // buffer holds them and their hashes until use.
+  // buffer holds them and their hashes until use. Keys that the recent positions hold at that
+  // point are not prefetched: they will most likely be found there.
   constexpr std::size_t slot_lookahead = 16, key_lookahead = 8, ring = 16;
   static_assert(slot_lookahead <= ring && key_lookahead < slot_lookahead);
   std::array<PositionKey, ring> keys{};
   std::array<std::uint64_t, ring> hashes{};
+  std::array<bool, ring> recent_ahead{};
   auto ahead = positions.cursor();
   auto look_ahead = [&](std::size_t v) {
-    keys[v % ring] = key_of(ahead.next());
-    hashes[v % ring] = hash_of(keys[v % ring]);
-    table.prefetch_slot(hashes[v % ring]);
+    const std::size_t r = v % ring;
+    keys[r] = key_of(ahead.next());
+    hashes[r] = hash_of(keys[r]);
+    recent_ahead[r] = recent.find(keys[r], hashes[r]) != empty_slot;
+    if (!recent_ahead[r]) table.prefetch_slot(hashes[r]);
   };
   for (std::size_t v = 0; v < std::min(count, slot_lookahead); ++v) look_ahead(v);
 
   for (std::size_t v = 0; v < count; ++v) {
-    if (v + key_lookahead < count) table.prefetch_key(hashes[(v + key_lookahead) % ring]);
+    const std::size_t soon = (v + key_lookahead) % ring;
+    if (v + key_lookahead < count && !recent_ahead[soon]) table.prefetch_key(hashes[soon]);
     const PositionKey key = keys[v % ring];
     const std::uint64_t hash = hashes[v % ring];
     if (v + slot_lookahead < count) look_ahead(v + slot_lookahead);
-    const std::size_t before = table.size();
-    const std::uint32_t vertex = table.find_or_insert(key, hash);
-    if (table.size() != before) weld.representatives.push_back(static_cast<std::uint32_t>(v));
+    std::uint32_t vertex = recent.find(key, hash);
+    if (vertex == empty_slot) {
+      const std::size_t before = table.size();
+      vertex = table.find_or_insert(key, hash);
+      if (table.size() != before) weld.representatives.push_back(static_cast<std::uint32_t>(v));
+      recent.remember(key, hash, vertex);
+    }
     weld.remap[v] = vertex;
   }
   return weld;

@@ -70,9 +70,11 @@ SplitMesh split_vertices(Mesh mesh, std::span<const Vec3> corner_normals);
 // a permutation of [0, vertex_count) (nk::Error otherwise). Positions, per-vertex normals and
 // texcoords and every vertex property move with their vertex; indices are rewritten; faces,
 // their order, their corner order and the per-corner streams (normal_indices, texcoord_indices)
-// are unchanged. As with split_vertices, OBJ `l`/`p` statements and extra PLY elements keep the
-// input numbering. The CLI's --reorder uses it with meshoptimizer's vertex-fetch order (vertices
-// in order of first use by the faces), which makes every per-vertex pass cache-friendly.
+// are unchanged. What names vertices outside the faces (OBJ `l`/`p` statements, a PLY "edge"
+// element) follows them too (renumber_vertex_references), as in merge_identical_vertices and
+// unlike split_vertices: a renumbering maps every vertex to exactly one. The CLI's --reorder uses
+// it with meshoptimizer's vertex-fetch order (vertices in order of first use by the faces), which
+// makes every per-vertex pass cache-friendly.
 Mesh renumber_vertices(Mesh mesh, std::span<const std::uint32_t> new_to_old);
 
 // Merging identical vertices: the inverse of a split, for meshes that came with more vertices
@@ -89,8 +91,8 @@ Mesh renumber_vertices(Mesh mesh, std::span<const std::uint32_t> new_to_old);
 //     the values of its first occurrence (new_to_old[n] = the lowest input vertex merged into n).
 //     Vertices no face uses are merged like any other.
 //   - Faces keep their order and their corner order; only the indices change.
-//   - What names vertices outside the faces follows them (renumber_vertex_references), unlike
-//     split_vertices and renumber_vertices: a merge maps every input vertex to exactly one vertex.
+//   - What names vertices outside the faces follows them (renumber_vertex_references), as in
+//     renumber_vertices and unlike split_vertices: a merge maps every input vertex to exactly one.
 //
 // The search is meshoptimizer's meshopt_generateVertexRemapMulti over the packed tuples (chained
 // over several calls when a tuple exceeds its 16 streams of 256 bytes). The CLI's --weld uses

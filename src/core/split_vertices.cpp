@@ -299,6 +299,7 @@ Mesh renumber_vertices(Mesh mesh, std::span<const std::uint32_t> new_to_old) {
   if (mesh.texcoord_indices.empty() && !mesh.texcoords.empty()) mesh.texcoords = gather(mesh.texcoords, new_to_old);
   for (Property& property : mesh.vertex_properties) gather_property(property, new_to_old);
   for (std::uint32_t& index : mesh.indices) index = old_to_new[index];
+  renumber_vertex_references(mesh, old_to_new);  // a renumbering maps each vertex to one vertex
   return mesh;
 }
 

@@ -58,6 +58,17 @@ TEST_F(Cli, ReorderRenumbersVerticesByFirstUseAndKeepsEveryNormal) {
     ASSERT_EQ(result.positions[result.indices[c]], shuffled.positions[shuffled.indices[c]]) << c;
 }
 
+TEST_F(Cli, ReorderKeepsObjLinesOnTheirVertices) {
+  // `l 1 4` joins (0,0,0) and (5,5,5); first use renumbers both.
+  nk::test::write_text(path("in.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 5 5\nv 6 6 6\nf 3 2 1\nf 2 3 5\nl 1 4\n");
+  const CliRun run = normals("in.obj", "out.obj", "--reorder");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const nk::Mesh out = nk::read_mesh(path("out.obj"));
+  ASSERT_EQ(out.obj_extra_statements, (std::vector<std::string>{"l 3 5"}));
+  EXPECT_EQ(out.positions[2], (nk::Vec3{0, 0, 0}));
+  EXPECT_EQ(out.positions[4], (nk::Vec3{5, 5, 5}));
+}
+
 TEST_F(Cli, OutputFormatFollowsTheExtension) {
   nk::write_mesh(path("sphere.off"), nk::icosphere(1));
   for (const char* extension : {".obj", ".ply", ".off"}) {

@@ -377,6 +377,26 @@ TEST(RenumberVertices, EveryVertexAttributeMovesWithItsVertexAndFacesStay) {
   for (std::size_t n = 0; n < 4; ++n) EXPECT_EQ(after[n], before[new_to_old[n]]);
 }
 
+TEST(RenumberVertices, ReferencesOutsideTheFacesFollowTheirVertices) {
+  Mesh mesh;
+  mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {5, 5, 5}, {6, 6, 6}};
+  mesh.indices = {2, 1, 0, 1, 2, 4};
+  mesh.obj_extra_statements = {"l 1 4", "p 5", "l 3/1 2/2"};  // OBJ numbers from 1
+  ExtraElement edges{.name = "edge", .count = 2};
+  edges.properties = {Property{.name = "vertex1", .type = ScalarType::Int32, .values = {0, 3}},
+                      Property{.name = "vertex2", .type = ScalarType::Int32, .values = {3, 4}}};
+  mesh.extra_elements = {edges};
+  const std::vector<std::uint32_t> new_to_old = first_use_order(mesh.view());
+  ASSERT_EQ(new_to_old, (std::vector<std::uint32_t>{2, 1, 0, 4, 3}));
+  const Mesh out = renumber_vertices(mesh, new_to_old);
+  // Old 0 -> 2, 3 -> 4, 4 -> 3, 2 -> 0, 1 -> 1: each reference still names the same position.
+  EXPECT_EQ(out.obj_extra_statements, (std::vector<std::string>{"l 3 5", "p 4", "l 1/1 2/2"}));
+  EXPECT_EQ(out.extra_elements[0].properties[0].values, (std::vector<double>{2, 4}));
+  EXPECT_EQ(out.extra_elements[0].properties[1].values, (std::vector<double>{4, 3}));
+  EXPECT_EQ(out.positions[2], mesh.positions[0]);
+  EXPECT_EQ(out.positions[4], mesh.positions[3]);
+}
+
 TEST(RenumberVertices, ShuffledSphereComesBackToTheSameNormalsBitwise) {
   const Mesh sphere = icosphere(4);
   const Mesh shuffled = shuffle_vertices(sphere, 7);

@@ -5,8 +5,8 @@
 // any face order up to the rounding of its sums, and keeping the order keeps the bits. This is
 // the asking. A scan whose faces come in an order unrelated to where they lie (the subdivided
 // elephant of the benchmarks: a vertex's faces up to a million faces apart) makes every
-// per-vertex pass a cache miss per corner; in vertex-cache order its vertex normals take half
-// the time, which pays for the reordering after some tens of frames over a reused Topology, and
+// per-vertex pass a cache miss per corner; in vertex-cache order its vertex normals take 40-55%
+// less time, which pays for the reordering after some tens of frames over a reused Topology, and
 // a GPU drawing the index buffer shades fewer vertices per triangle.
 //
 // Use: new_to_old = vertex_cache_face_order(mesh); mesh = renumber_faces(std::move(mesh),

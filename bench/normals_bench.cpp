@@ -19,7 +19,7 @@
 //                     where shared/data is looked for).
 //   elephant-5.7M     ../shared/data/meshes/refined_elephant.off (a scan, 88,928 triangles in an
 //                     order unrelated to where they lie), subdivided three times, in first-use
-//                     vertex order: the real-scan mesh of the peer benchmark;
+//                     vertex order, as the peer benchmark makes its real-scan mesh;
 //   elephant-5.7M-face-order  the same after `normalkit normals --reorder-faces`'s reordering
 //                     (vertex-cache face order, vertices in first use), whose cost is
 //                     vertex_cache_face_order/elephant-5.7M.

@@ -7,9 +7,10 @@
 // sharp edges: faces keep their input order and corner order. Before the normals,
 // --weld-tolerance welds the mesh (weld.hpp), --orient repairs its winding (orient.hpp) and
 // --reorder renumbers the vertices for locality (split.hpp) and --reorder-faces the faces too
-// (face_order.hpp); --orient and --reorder-faces are the only options that change faces. After them, --weld merges the
-// vertices whose whole tuple (position, normal, texcoord, properties) is identical (merge_identical_vertices), so a
-// triangle soup comes out indexed: the cube as 8 vertices smooth, 24 with creases.
+// (face_order.hpp); --orient and --reorder-faces are the only options that change faces. After
+// them, --weld merges the vertices whose whole tuple (position, normal, texcoord, properties) is
+// identical (merge_identical_vertices), so a triangle soup comes out indexed: the cube as 8
+// vertices smooth, 24 with creases.
 //
 // Everything the input held survives into OUT as far as OUT's format can store it; the normals
 // replace any the input had. --encoding chooses PLY's or STL's encoding (by default a PLY is

@@ -261,7 +261,8 @@ int main(int argc, char** argv) {
       if (const Row* shuffled = shuffled_area)
         std::printf(
             "| cache-hostile order: state the slowdown | %s (shuffled ÷ ordered, %s ÷ %s ms); `vertex_normals` "
-            "renumbers a copy itself, `--reorder` offered | stated |\n",
+            "renumbers a copy itself, `--reorder` offered; for a scattered face order `--reorder-faces` "
+            "(docs/gpu-output-and-orientation.md, Face order) | stated |\n",
             ratio(shuffled->median_ms / area->median_ms).c_str(), ms(shuffled->median_ms).c_str(),
             ms(area->median_ms).c_str());
     }

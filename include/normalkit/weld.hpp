@@ -22,6 +22,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <vector>
 
@@ -56,6 +57,12 @@ struct PositionRecords {
   std::size_t offset = 0;
   std::size_t per_record = 1;
   std::size_t size() const { return records * per_record; }
+  // Position i: record i / per_record's position i % per_record.
+  Vec3 position(std::size_t i) const {
+    Vec3 p;
+    std::memcpy(&p, data + (i / per_record) * record_bytes + offset + (i % per_record) * sizeof(Vec3), sizeof(Vec3));
+    return p;
+  }
 };
 
 // weld_vertices of the positions in `records` (position i is record i / per_record's position

@@ -145,14 +145,6 @@ std::vector<std::uint32_t> order_runs(const MeshView& mesh, std::span<const std:
   return order;
 }
 
-// The per-face arrays of a Mesh, each empty or with one entry per face.
-template <typename T>
-void check_per_face(const std::vector<T>& values, std::size_t faces, const char* caller, const char* name) {
-  if (!values.empty() && values.size() != faces)
-    throw Error(std::string(caller) + ": " + name + " has " + std::to_string(values.size()) +
-                " entries, but the mesh has " + std::to_string(faces) + " faces");
-}
-
 void check_face_properties(const Mesh& mesh, const char* caller) {
   const std::size_t faces = mesh.face_count();
   for (const Property& property : mesh.face_properties) {
@@ -164,9 +156,11 @@ void check_face_properties(const Mesh& mesh, const char* caller) {
 
 void check_face_data(const Mesh& mesh, const char* caller) {
   const std::size_t faces = mesh.face_count();
-  check_per_face(mesh.face_materials, faces, caller, "face_materials");
-  check_per_face(mesh.face_groups, faces, caller, "face_groups");
-  check_per_face(mesh.face_smoothing_groups, faces, caller, "face_smoothing_groups");
+  // The per-face arrays of a Mesh, each empty or with one entry per face.
+  const std::string prefix = std::string(caller) + ": ";
+  detail::require_per_face(mesh.face_materials.size(), faces, prefix + "face_materials");
+  detail::require_per_face(mesh.face_groups.size(), faces, prefix + "face_groups");
+  detail::require_per_face(mesh.face_smoothing_groups.size(), faces, prefix + "face_smoothing_groups");
   check_face_properties(mesh, caller);
 }
 
@@ -222,17 +216,7 @@ std::vector<std::uint32_t> vertex_cache_face_order(const Mesh& mesh) {
 
 Mesh renumber_faces(Mesh mesh, std::span<const std::uint32_t> new_to_old) {
   const std::size_t faces = mesh.face_count();
-  if (new_to_old.size() != faces)
-    throw Error("renumber_faces: the order has " + std::to_string(new_to_old.size()) + " entries, but the mesh has " +
-                std::to_string(faces) + " faces");
-  std::vector<std::uint8_t> named(faces, 0);
-  for (std::size_t n = 0; n < faces; ++n) {
-    const std::uint32_t old_face = new_to_old[n];
-    if (old_face >= faces || named[old_face])
-      throw Error("renumber_faces: entry " + std::to_string(n) + " of the order is " + std::to_string(old_face) +
-                  (old_face >= faces ? ", out of range" : ", which an earlier entry already names"));
-    named[old_face] = 1;
-  }
+  detail::inverse_permutation(new_to_old, faces, "renumber_faces", "faces");  // checks it is a permutation
   validate(mesh.view());
   detail::require_per_corner(mesh.normal_indices, mesh.indices.size(), "renumber_faces", "normal_indices");
   detail::require_per_corner(mesh.texcoord_indices, mesh.indices.size(), "renumber_faces", "texcoord_indices");

@@ -53,11 +53,9 @@ void check_attributes(const Mesh& mesh) {
   if (mesh.texcoord_indices.empty() && !mesh.texcoords.empty() && mesh.texcoords.size() != vertex_count)
     throw count_error("texcoords", mesh.texcoords.size());
   for (const Property& property : mesh.vertex_properties) {
-    const bool fits = property.is_list
-                          ? property.list_offsets.size() == vertex_count + 1 && property.list_offsets.front() == 0 &&
-                                property.list_offsets.back() == property.values.size() &&
-                                std::is_sorted(property.list_offsets.begin(), property.list_offsets.end())
-                          : property.values.size() == vertex_count;
+    // Lists must also start at 0 here.
+    const bool fits = detail::holds_one_per_element(property, vertex_count) &&
+                      (!property.is_list || property.list_offsets.front() == 0);
     if (!fits)
       throw Error("merge_identical_vertices: vertex property '" + property.name +
                   "' does not hold one value per vertex (" + std::to_string(vertex_count) + " vertices)");

@@ -6,17 +6,9 @@
 #include <string>
 
 #include "normalkit/error.hpp"
+#include "vertex_attributes.hpp"
 
 namespace nk::detail {
-namespace {
-
-void check_per_face(std::size_t size, std::size_t faces, const char* what) {
-  if (size != 0 && size != faces)
-    throw Error(std::string(what) + " has " + std::to_string(size) + " entries, but the mesh has " +
-                std::to_string(faces) + " faces");
-}
-
-}  // namespace
 
 SharpRules prepare_sharp_rules(const SharpFeatures& sharp, const Topology& topology) {
   return prepare_sharp_rules(sharp, topology.face_count(), topology.vertex_count(), topology.canonical());
@@ -25,8 +17,8 @@ SharpRules prepare_sharp_rules(const SharpFeatures& sharp, const Topology& topol
 SharpRules prepare_sharp_rules(const SharpFeatures& sharp, std::size_t faces, std::size_t vertices,
                                std::span<const std::uint32_t> canonical) {
   SharpRules rules;
-  check_per_face(sharp.smoothing_groups.size(), faces, "smoothing_groups");
-  check_per_face(sharp.flat_faces.size(), faces, "flat_faces");
+  require_per_face(sharp.smoothing_groups.size(), faces, "smoothing_groups");
+  require_per_face(sharp.flat_faces.size(), faces, "flat_faces");
   rules.smoothing_groups = sharp.smoothing_groups;
   rules.flat_faces = sharp.flat_faces;
   rules.sharp_non_manifold = sharp.sharp_non_manifold;

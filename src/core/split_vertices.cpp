@@ -278,17 +278,8 @@ std::vector<std::uint32_t> first_use_order(const MeshView& mesh) {
 
 Mesh renumber_vertices(Mesh mesh, std::span<const std::uint32_t> new_to_old) {
   const std::size_t vertex_count = mesh.vertex_count();
-  if (new_to_old.size() != vertex_count)
-    throw Error("renumber_vertices: the order has " + std::to_string(new_to_old.size()) +
-                " entries, but the mesh has " + std::to_string(vertex_count) + " vertices");
-  std::vector<std::uint32_t> old_to_new(vertex_count, none);
-  for (std::size_t n = 0; n < vertex_count; ++n) {
-    const std::uint32_t old_vertex = new_to_old[n];
-    if (old_vertex >= vertex_count || old_to_new[old_vertex] != none)
-      throw Error("renumber_vertices: entry " + std::to_string(n) + " of the order is " + std::to_string(old_vertex) +
-                  (old_vertex >= vertex_count ? ", out of range" : ", which an earlier entry already names"));
-    old_to_new[old_vertex] = std::uint32_t(n);
-  }
+  const std::vector<std::uint32_t> old_to_new =
+      detail::inverse_permutation(new_to_old, vertex_count, "renumber_vertices", "vertices");
   check_vertex_attributes(mesh, "renumber_vertices");
   if (mesh.normal_indices.empty() && !mesh.normals.empty() && mesh.normals.size() != vertex_count)
     throw Error("renumber_vertices: " + std::to_string(mesh.normals.size()) + " normals without normal indices, but " +

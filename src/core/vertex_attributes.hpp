@@ -46,6 +46,33 @@ inline void require_per_corner(const std::vector<std::uint32_t>& values, std::si
                 " entries, but there are " + std::to_string(corners) + " corners");
 }
 
+// A per-face array of `size` entries is empty or has one entry per face; else nk::Error "WHAT has
+// N entries, but the mesh has M faces".
+inline void require_per_face(std::size_t size, std::size_t faces, const std::string& what) {
+  if (size != 0 && size != faces)
+    throw Error(what + " has " + std::to_string(size) + " entries, but the mesh has " + std::to_string(faces) +
+                " faces");
+}
+
+// The inverse of new_to_old, which must be a permutation of [0, count) of `elements` ("vertices",
+// "faces"); else nk::Error naming the caller and the first entry that is out of range or repeated.
+inline std::vector<std::uint32_t> inverse_permutation(std::span<const std::uint32_t> new_to_old, std::size_t count,
+                                                      const char* caller, const char* elements) {
+  constexpr std::uint32_t unset = 0xffffffffu;
+  if (new_to_old.size() != count)
+    throw Error(std::string(caller) + ": the order has " + std::to_string(new_to_old.size()) +
+                " entries, but the mesh has " + std::to_string(count) + " " + elements);
+  std::vector<std::uint32_t> old_to_new(count, unset);
+  for (std::size_t n = 0; n < count; ++n) {
+    const std::uint32_t old = new_to_old[n];
+    if (old >= count || old_to_new[old] != unset)
+      throw Error(std::string(caller) + ": entry " + std::to_string(n) + " of the order is " + std::to_string(old) +
+                  (old >= count ? ", out of range" : ", which an earlier entry already names"));
+    old_to_new[old] = std::uint32_t(n);
+  }
+  return old_to_new;
+}
+
 // result[n] = values[new_to_old[n]].
 template <typename T>
 std::vector<T> gather(const std::vector<T>& values, std::span<const std::uint32_t> new_to_old) {

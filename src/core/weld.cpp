@@ -62,10 +62,7 @@ struct SpanSource {
 struct RecordSource {
   PositionRecords records;
   std::size_t size() const { return records.size(); }
-  Vec3 at(std::size_t i) const {
-    return load(records.data + (i / records.per_record) * records.record_bytes + records.offset +
-                (i % records.per_record) * sizeof(Vec3));
-  }
+  Vec3 at(std::size_t i) const { return records.position(i); }
   struct Cursor {
     const std::byte* record;
     std::size_t k;
@@ -486,9 +483,7 @@ void require_per_vertex(const Property& property, std::size_t vertex_count) {
   if (!property.is_list && property.values.size() != vertex_count)
     throw Error("apply_weld: vertex property '" + property.name + "' has " + std::to_string(property.values.size()) +
                 " values, but there are " + std::to_string(vertex_count) + " vertices");
-  if (property.is_list &&
-      (property.list_offsets.size() != vertex_count + 1 || property.list_offsets.back() != property.values.size() ||
-       !std::is_sorted(property.list_offsets.begin(), property.list_offsets.end())))
+  if (property.is_list && !detail::holds_one_per_element(property, vertex_count))
     throw Error("apply_weld: vertex list property '" + property.name + "' does not hold one list per vertex");
 }
 

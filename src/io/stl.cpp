@@ -532,15 +532,12 @@ Mesh read_binary_welded(std::string_view bytes, const std::string& name, const R
   if (3 * triangles > std::numeric_limits<std::uint32_t>::max())
     throw Error("STL: too many triangles for 32-bit indices");
   check_finite_records(bytes, name, triangles);
-  const auto* records = reinterpret_cast<const std::byte*>(bytes.data() + first_record);
-  Weld weld =
-      weld_position_records({records, triangles, record_size, 12, 3}, {.tolerance = options.stl_weld_tolerance});
+  const PositionRecords corners{reinterpret_cast<const std::byte*>(bytes.data() + first_record), triangles, record_size,
+                                12, 3};
+  Weld weld = weld_position_records(corners, {.tolerance = options.stl_weld_tolerance});
   Mesh mesh;
-  mesh.positions.resize(weld.representatives.size());
-  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
-    const std::size_t corner = weld.representatives[v];
-    std::memcpy(&mesh.positions[v], records + (corner / 3) * record_size + 12 + 12 * (corner % 3), sizeof(Vec3));
-  }
+  mesh.positions.reserve(weld.representatives.size());
+  for (const std::uint32_t corner : weld.representatives) mesh.positions.push_back(corners.position(corner));
   mesh.indices = std::move(weld.remap);
   add_attributes_and_names(mesh, record_attributes(bytes, triangles), header_names(bytes));
   return mesh;

@@ -174,10 +174,14 @@ BlockBounds check_indices(const MeshView& mesh) {
     for (std::size_t b = first_block; b < end_block; ++b) {
       const std::size_t begin = mesh.face_begin(b * faces_per_block);
       const std::size_t end = mesh.face_begin(std::min(faces, (b + 1) * faces_per_block));
-      const IndexRange range = index_range(indices, begin, end);
-      bounds.min_vertex[b] = range.min;
-      bounds.max_vertex[b] = range.max;
-      bad |= range.max >= vertex_count;
+      std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
+      for (std::size_t c = begin; c < end; ++c) {
+        lo = std::min(lo, indices[c]);
+        hi = std::max(hi, indices[c]);
+      }
+      bounds.min_vertex[b] = lo;
+      bounds.max_vertex[b] = hi;
+      bad |= hi >= vertex_count;
     }
     return bad;
   };
@@ -187,23 +191,20 @@ BlockBounds check_indices(const MeshView& mesh) {
         return scan_blocks(range.begin(), range.end()) || so_far;
       },
       [](bool a, bool b) { return a || b; });
-  if (bad) throw_first_bad_index(mesh);
+  if (bad) {
+    // Rare path: find the first bad corner in order, so the message is the same on every run.
+    for (std::size_t c = 0; c < mesh.indices.size(); ++c) {
+      if (indices[c] < vertex_count) continue;
+      std::size_t face = c / 3;
+      if (!mesh.face_offsets.empty())
+        face = std::size_t(std::upper_bound(mesh.face_offsets.begin(), mesh.face_offsets.end(), c) -
+                           mesh.face_offsets.begin()) -
+               1;
+      throw Error("index " + std::to_string(c) + " of face " + std::to_string(face) + " is " +
+                  std::to_string(indices[c]) + ", but there are " + std::to_string(vertex_count) + " vertices");
+    }
+  }
   return bounds;
-}
-
-void throw_first_bad_index(const MeshView& mesh) {
-  // Rare path: the first bad corner in order, so that the message is the same on every run.
-  const auto vertex_count = std::uint32_t(mesh.vertex_count());
-  const std::uint32_t* indices = mesh.indices.data();
-  std::size_t c = 0;
-  while (c + 1 < mesh.indices.size() && indices[c] < vertex_count) ++c;  // the caller found one
-  std::size_t face = c / 3;
-  if (!mesh.face_offsets.empty())
-    face = std::size_t(std::upper_bound(mesh.face_offsets.begin(), mesh.face_offsets.end(), c) -
-                       mesh.face_offsets.begin()) -
-           1;
-  throw Error("index " + std::to_string(c) + " of face " + std::to_string(face) + " is " + std::to_string(indices[c]) +
-              ", but there are " + std::to_string(vertex_count) + " vertices");
 }
 
 VertexPartition vertex_partition(std::size_t vertex_count, std::size_t face_count, const BlockBounds& bounds) {

@@ -53,24 +53,6 @@ void check_faces(const MeshView& mesh);
 // Throws nk::Error for the first out-of-range index; returns the block bounds.
 BlockBounds check_indices(const MeshView& mesh);
 
-// The smallest and largest of indices[begin, end) ({UINT32_MAX, 0} when empty): one block's
-// bounds, in a loop the compiler vectorises.
-struct IndexRange {
-  std::uint32_t min, max;
-};
-inline IndexRange index_range(const std::uint32_t* indices, std::size_t begin, std::size_t end) {
-  std::uint32_t lo = UINT32_MAX, hi = 0;
-  for (std::size_t c = begin; c < end; ++c) {
-    lo = std::min(lo, indices[c]);
-    hi = std::max(hi, indices[c]);
-  }
-  return {lo, hi};
-}
-
-// Throws nk::Error for the first out-of-range index, in corner order: the rare path of
-// check_indices, for callers that found one (the mesh must have one).
-[[noreturn]] void throw_first_bad_index(const MeshView& mesh);
-
 // Throws nk::Error when the mesh has more corners than a Topology's 32-bit corner ids can hold.
 void check_corner_count(const MeshView& mesh);
 

@@ -13,22 +13,15 @@
 #include "record_sums.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <mutex>
-#include <optional>
-#include <vector>
-
-#include <tbb/parallel_for.h>
 #if defined(__SSE__)
 #include <immintrin.h>
 #endif
 
 #include "lanes.hpp"
 #include "normalkit/huge_pages.hpp"
-#include "normalkit/threads.hpp"
-#include "normalkit/topology.hpp"
 #include "range_faces.hpp"
 #include "touching_faces.hpp"
 #include "triangle_batch.hpp"
@@ -51,19 +44,7 @@ struct RangeTarget {
 // predictor learns. Measured on the 5.2M sphere, two threads: the lists with Sunk area corners
 // made a reused Topology's call 5-8% faster; Sunk corners in rescanned blocks made the call from
 // scratch 2-4% slower, and in the batched weightings' groups gained nothing, so those are Tested.
-enum class Corners { Inside, Tested, Sunk, Deferred };
-
-// The corners a face-range task leaves to their vertices' owners (Corners::Deferred, face ranges
-// below): each one term, its lane 3 holding the vertex number's bits instead of the count 1, in
-// face order.
-using Deferred = std::vector<Lanes>;
-
-inline Lanes deferred_term(Lanes term, std::uint32_t v) {
-  float bits;
-  std::memcpy(&bits, &v, sizeof bits);
-  term[3] = bits;
-  return term;
-}
+enum class Corners { Inside, Tested, Sunk };
 
 // The sinks of Corners::Sunk: eight sets of three taken in turn, so that their read-modify-writes
 // form no long chain. Nothing reads them.
@@ -106,7 +87,7 @@ inline bool any_positive_xyz(Lanes squares) {
 // Guarded: a face may use the last vertex, whose position cannot be read with 16 bytes.
 template <bool Guarded, Corners C, typename Walk>
 void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const RangeTarget& target, Lanes& squares_max,
-                    std::size_t& degenerate, Deferred* deferred = nullptr) {
+                    std::size_t& degenerate) {
   const Vec3* positions = mesh.positions.data();
   const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
   auto position = [&](std::uint32_t v) {
@@ -122,7 +103,7 @@ void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const R
     const Lanes normal = cross_lanes((position(v[1]) - p0) * scale, (position(v[2]) - p0) * scale);
     const Lanes squares = normal * normal;
     if (!any_positive_xyz(squares)) {
-      if (C == Corners::Deferred || t.owns(v[0])) ++degenerate;  // counted once: by the owner of corner 0
+      if (t.owns(v[0])) ++degenerate;  // counted once, by the owner of corner 0
       return;
     }
     largest = squares > largest ? squares : largest;
@@ -130,13 +111,6 @@ void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const R
     if constexpr (C == Corners::Sunk) {
       Lanes* const sink = sinks.next();
       for (int k = 0; k < 3; ++k) *(t.owns(v[k]) ? t.records + (v[k] - t.first) : sink + k) += term;
-    } else if constexpr (C == Corners::Deferred) {
-      for (int k = 0; k < 3; ++k) {
-        if (t.owns(v[k]))
-          t.records[v[k] - t.first] += term;
-        else
-          deferred->push_back(deferred_term(term, v[k]));
-      }
     } else {
       for (int k = 0; k < 3; ++k)
         if (C == Corners::Inside || t.owns(v[k])) t.records[v[k] - t.first] += term;
@@ -178,7 +152,7 @@ inline float longest_area_term(Lanes squares_max) {
 template <Weighting W, bool Inside>
 void add_batched_group(const Vec3* positions, const std::uint32_t* corners, std::size_t count, bool guarded,
                        float scale, const RangeTarget& t, TriangleBatch& batch, float& largest_term,
-                       std::size_t& degenerate, Deferred* deferred = nullptr) {
+                       std::size_t& degenerate) {
   float largest = largest_term;  // a local copy stays in registers: stores to records cannot alias it
   if (guarded)
     batch.load(positions, corners, count);
@@ -189,18 +163,13 @@ void add_batched_group(const Vec3* positions, const std::uint32_t* corners, std:
     const std::uint32_t* v = corners + 3 * i;
     const Lanes direction{batch.dx[i], batch.dy[i], batch.dz[i], 1};
     if (!(batch.length[i] > 0)) {  // direction and weights are meaningless
-      if (deferred || t.owns(v[0])) ++degenerate;
+      if (t.owns(v[0])) ++degenerate;
       continue;
     }
     for (int k = 0; k < 3; ++k) {
-      const bool owned = Inside || t.owns(v[k]);
-      if (!owned && !deferred) continue;
+      if (!Inside && !t.owns(v[k])) continue;
       const float w = batch.weight(i, k);
-      const Lanes term = direction * Lanes{w, w, w, 1};
-      if (owned)
-        t.records[v[k] - t.first] += term;
-      else
-        deferred->push_back(deferred_term(term, v[k]));
+      t.records[v[k] - t.first] += direction * Lanes{w, w, w, 1};
       largest = std::max(largest, batch.length[i] * w);
     }
   }
@@ -356,285 +325,12 @@ RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float sca
   return result;
 }
 
-// ---- Face ranges: each face evaluated once, corners of earlier owners deferred ----------------
-
-// A partition of the blocks into contiguous face ranges, and of the vertices by the range that
-// uses them first: range r owns [own_from[r], own_from[r + 1]), where own_from[r] is one more
-// than the largest index of the faces before it. No face before range r can use a vertex it
-// owns (their indices are all below own_from[r]), and range r's own faces use only vertices
-// below own_from[r + 1]. So a vertex's terms come from its owner's faces first, then from later
-// ranges': the owner adds its corners as the scatter does, each later range keeps its corners of
-// earlier owners in face order (Deferred), and after all ranges are summed each owner adds
-// those, range by range, before it finishes. That is every vertex's terms in face order, so the
-// bits of the vertex-range partition, with each face evaluated once instead of by every range
-// it reaches into.
-struct FaceRanges {
-  std::vector<std::size_t> first_block;  // ranges() + 1 entries
-  std::vector<std::uint32_t> own_from;   // ranges() + 1 entries, the last the vertex count
-  std::size_t ranges() const { return first_block.size() - 1; }
-};
-
-// True when every corner of faces [g, g_end) is at least `first`.
-inline bool group_at_least(const std::uint32_t* indices, std::size_t g, std::size_t g_end, std::uint32_t first) {
-  std::uint32_t below = 0;
-  for (std::size_t c = 3 * g; c < 3 * g_end; ++c) below |= std::uint32_t(indices[c] < first);
-  return below == 0;
-}
-
-// Asks for the indices of faces [f, f + count) of the next block (of a mesh of `faces` faces),
-// a multiple of 16 faces (three cache lines) from a 64-byte boundary, while this block is
-// summed: the range's next index_range then reads them from the caches. Without it, that loop
-// waited for memory as long as the separate check had taken (measured: no gain from folding the
-// check in; with it, the call from scratch 11.7 -> 10.6 ms on the 5.2 M sphere, two threads).
-inline void prefetch_next_block(const std::uint32_t* indices, std::size_t faces, std::size_t f, std::size_t count) {
-  if (f + faces_per_block + count > faces) return;
-  const std::uint32_t* next = indices + 3 * (f + faces_per_block);
-  for (std::size_t c = 0; c < 3 * count; c += 16) __builtin_prefetch(next + c);
-}
-
-struct FaceRangeSums {
-  Deferred deferred;
-  float longest = 0;  // the longest term the range evaluated
-  std::size_t degenerate = 0;
-  BoundCounts bound;
-};
-
-// Range r's faces summed into the records of the vertices it owns (zeroed here), and those
-// finished, as the vertex-range tasks finish theirs; the corners of earlier owners go to
-// sums.deferred.
-// The block bounds are given (`known`), or the indices are not checked yet (`found` not null):
-// then the range sets each block's bounds in `found` itself, from the block's indices just
-// before it sums them (so that they are read from memory once), and stops at a block with an
-// index of `end` or more -- out of range, or a guessed own_from that is too small
-// (checking_face_range_sums) -- setting `broken`.
-template <Weighting W>
-void sum_face_range(const MeshView& mesh, const BlockBounds& known, BlockBounds* found, std::atomic<bool>& broken,
-                    float scale, const FaceRanges& ranges, std::size_t r, Lanes* records, Vec3* out,
-                    std::uint8_t* undecided, FaceRangeSums& sums) {
-  const std::uint32_t first = ranges.own_from[r], end = ranges.own_from[r + 1];
-  std::fill(records + first, records + end, Lanes{});
-  const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
-  const std::size_t faces = mesh.face_count();
-  const std::uint32_t* indices = mesh.indices.data();
-  // Every corner of these faces is below `end`; the range owns those at or above `first`.
-  const RangeTarget target{records + first, first, std::uint32_t(mesh.vertex_count())};
-  TriangleBatch batch;
-  Lanes squares_max{};
-  for (std::size_t b = ranges.first_block[r]; b < ranges.first_block[r + 1]; ++b) {
-    const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
-    IndexRange used{0, 0};
-    if (found) {
-      used = index_range(indices, 3 * face_begin, 3 * face_end);
-      found->min_vertex[b] = used.min, found->max_vertex[b] = used.max;
-      if (used.max >= end || broken.load(std::memory_order_relaxed)) {
-        broken = true;
-        return;
-      }
-    } else {
-      used = {known.min_vertex[b], known.max_vertex[b]};
-    }
-    const bool guarded = used.max == last;
-    const bool mixed = used.min < first;
-    if constexpr (W != Weighting::Area) {
-      for (std::size_t f0 = face_begin; f0 < face_end; f0 += TriangleBatch::capacity) {
-        const std::size_t count = std::min(TriangleBatch::capacity, face_end - f0);
-        prefetch_next_block(indices, faces, f0, TriangleBatch::capacity);
-        if (!mixed || group_at_least(indices, f0, f0 + count, first))
-          add_batched_group<W, true>(mesh.positions.data(), indices + 3 * f0, count, guarded, scale, target, batch,
-                                     sums.longest, sums.degenerate);
-        else
-          add_batched_group<W, false>(mesh.positions.data(), indices + 3 * f0, count, guarded, scale, target, batch,
-                                      sums.longest, sums.degenerate, &sums.deferred);
-      }
-    } else {
-      constexpr std::size_t group = 16;
-      auto faces_of = [&](std::size_t g, std::size_t g_end) {
-        return [indices, faces, g, g_end](const auto& visit) {
-          for (std::size_t f = g; f < g_end; ++f) {
-            if (f % 16 == 0) prefetch_next_block(indices, faces, f, 16);
-            visit(indices + 3 * f);
-          }
-        };
-      };
-      if (!mixed) {
-        if (guarded)
-          add_area_terms<true, Corners::Inside>(mesh, faces_of(face_begin, face_end), scale, target, squares_max,
-                                                sums.degenerate);
-        else
-          add_area_terms<false, Corners::Inside>(mesh, faces_of(face_begin, face_end), scale, target, squares_max,
-                                                 sums.degenerate);
-        continue;
-      }
-      for (std::size_t g = face_begin; g < face_end; g += group) {
-        const std::size_t g_end = std::min(face_end, g + group);
-        const bool inside = group_at_least(indices, g, g_end, first);
-        if (guarded && inside)
-          add_area_terms<true, Corners::Inside>(mesh, faces_of(g, g_end), scale, target, squares_max, sums.degenerate);
-        else if (guarded)
-          add_area_terms<true, Corners::Deferred>(mesh, faces_of(g, g_end), scale, target, squares_max, sums.degenerate,
-                                                  &sums.deferred);
-        else if (inside)
-          add_area_terms<false, Corners::Inside>(mesh, faces_of(g, g_end), scale, target, squares_max, sums.degenerate);
-        else
-          add_area_terms<false, Corners::Deferred>(mesh, faces_of(g, g_end), scale, target, squares_max,
-                                                   sums.degenerate, &sums.deferred);
-      }
-    }
-  }
-  if constexpr (W == Weighting::Area) sums.longest = longest_area_term(squares_max);
-  sums.bound = finish_range(RangeTarget{records + first, first, end}, bound_factor * sums.longest, out, undecided);
-}
-
-// The vertex's verdict as a BoundCounts of one vertex.
-inline BoundCounts verdict(const Lanes& record, std::uint8_t open) { return {record[3] == 0, open}; }
-
-// Owner r's deferred corners from the later ranges, in range order, each added into its
-// vertex's record, which is then finished again, with L the longest term of the ranges that
-// can reach the owner's vertices (r and later ones); counts is corrected by each vertex's
-// change of verdict. Most vertices receive no deferred corner and keep the finish of their
-// range's task, made while its records were still in the caches.
-void add_deferred(const FaceRanges& ranges, std::size_t r, std::span<const FaceRangeSums> sums, Lanes* records,
-                  Vec3* out, std::uint8_t* undecided, BoundCounts& counts) {
-  const std::uint32_t first = ranges.own_from[r], end = ranges.own_from[r + 1];
-  float longest = sums[r].longest;
-  for (std::size_t later = r + 1; later < ranges.ranges(); ++later) longest = std::max(longest, sums[later].longest);
-  const float limit = bound_factor * longest;
-  for (std::size_t later = r + 1; later < ranges.ranges(); ++later) {
-    for (const Lanes& entry : sums[later].deferred) {
-      const float bits = entry[3];
-      std::uint32_t v;
-      std::memcpy(&v, &bits, sizeof v);
-      if (v < first || v >= end) continue;
-      const BoundCounts before = verdict(records[v], undecided[v]);
-      const Lanes r4 = records[v] += Lanes{entry[0], entry[1], entry[2], 1};
-      const BoundStep step = store_bounded(r4[0], r4[1], r4[2], std::uint32_t(r4[3]), limit, &out[v].x, undecided + v);
-      counts.empty += step.none - before.empty;
-      counts.undecided += step.open - before.undecided;
-    }
-  }
-}
-
-// The range of block b.
-std::size_t range_of(const FaceRanges& ranges, std::size_t b) {
-  return std::size_t(std::upper_bound(ranges.first_block.begin(), ranges.first_block.end(), b) -
-                     ranges.first_block.begin()) -
-         1;
-}
-
-// Whether the face ranges pay: on a mesh whose faces reach far back (a scan's face order) many
-// corners would be deferred, and the owners of the first vertices would add most of them. On
-// the 5.2 M sphere with 8 ranges 0.26% of the corners are deferred; on the subdivided elephant
-// 30%, where the face ranges were 40% slower than the vertex ranges. So they are used when at
-// most 1 in 20 of the corners of 32 sampled blocks would be (a limit between the two, not tuned).
-bool face_ranges_pay(const MeshView& mesh, const FaceRanges& ranges) {
-  constexpr std::size_t samples = 32;
-  const std::size_t blocks = ranges.first_block.back(), faces = mesh.face_count();
-  std::size_t deferred = 0, sampled = 0;
-  for (std::size_t k = 0; k < samples; ++k) {
-    const std::size_t b = (2 * k + 1) * blocks / (2 * samples), r = range_of(ranges, b);
-    const std::size_t begin = 3 * b * faces_per_block, end = 3 * std::min(faces, (b + 1) * faces_per_block);
-    for (std::size_t c = begin; c < end; ++c) deferred += mesh.indices[c] < ranges.own_from[r];
-    sampled += end - begin;
-  }
-  return 20 * deferred <= sampled;
-}
-
-// Sums the ranges (known and found as for sum_face_range), then adds the deferred corners.
-// Returns nothing when a range found the indices broken.
-std::optional<BoundedSums> face_range_sums(const MeshView& mesh, const BlockBounds& known, BlockBounds* found,
-                                           Weighting weighting, float scale, const FaceRanges& ranges,
-                                           std::span<Vec3> out, std::uint8_t* undecided) {
-  const LargeBuffer<Lanes> records = make_large_buffer<Lanes>(mesh.vertex_count());
-  std::vector<FaceRangeSums> sums(ranges.ranges());
-  std::atomic<bool> broken = false;
-  tbb::parallel_for(
-      std::size_t(0), ranges.ranges(),
-      [&](std::size_t r) {
-        dispatch(weighting, [&]<Weighting W>() {
-          sum_face_range<W>(mesh, known, found, broken, scale, ranges, r, records.get(), out.data(), undecided,
-                            sums[r]);
-        });
-      },
-      tbb::simple_partitioner());
-  if (broken) return std::nullopt;
-  tbb::parallel_for(
-      std::size_t(0), ranges.ranges(),
-      [&](std::size_t r) { add_deferred(ranges, r, sums, records.get(), out.data(), undecided, sums[r].bound); },
-      tbb::simple_partitioner());
-  BoundedSums result;
-  for (const FaceRangeSums& range : sums) {
-    result.degenerate_faces += range.degenerate;
-    result.bound.empty += range.bound.empty;
-    result.bound.undecided += range.bound.undecided;
-  }
-  return result;
-}
-
-// The face ranges when the call would run on more than one thread.
-std::optional<FaceRanges> parallel_face_ranges(const MeshView& mesh) {
-  if (thread_count() == 1 || mesh.face_count() < parallel_face_threshold) return std::nullopt;
-  const std::size_t blocks = (mesh.face_count() + faces_per_block - 1) / faces_per_block;
-  const std::size_t count = std::min(blocks, 4 * thread_count());
-  FaceRanges ranges;
-  ranges.first_block.resize(count + 1);
-  ranges.own_from.resize(count + 1);
-  for (std::size_t r = 0; r <= count; ++r) ranges.first_block[r] = blocks * r / count;
-  ranges.own_from[count] = std::uint32_t(mesh.vertex_count());
-  return ranges;
-}
-
-// The face ranges of a mesh with known bounds, when they apply: own_from one more than the
-// largest index before each range.
-std::optional<FaceRanges> known_face_ranges(const MeshView& mesh, const BlockBounds& bounds) {
-  std::optional<FaceRanges> ranges = parallel_face_ranges(mesh);
-  if (!ranges) return std::nullopt;
-  std::uint32_t used_end = 0;
-  for (std::size_t r = 1; r < ranges->ranges(); ++r) {
-    for (std::size_t b = ranges->first_block[r - 1]; b < ranges->first_block[r]; ++b)
-      used_end = std::max(used_end, bounds.max_vertex[b] + 1);
-    ranges->own_from[r] = used_end;
-  }
-  if (!face_ranges_pay(mesh, *ranges)) return std::nullopt;
-  return ranges;
-}
-
 }  // namespace
 
-bool face_ranges_apply(const MeshView& mesh, const BlockBounds& bounds) {
-  return known_face_ranges(mesh, bounds).has_value();
-}
-
-std::optional<BoundedSums> checking_face_range_sums(const MeshView& mesh, Weighting weighting, float scale,
-                                                    std::span<Vec3> out, std::uint8_t* undecided, BlockBounds& bounds) {
-  std::optional<FaceRanges> ranges = parallel_face_ranges(mesh);
-  if (!ranges) return std::nullopt;
-  // Each own_from guessed from the block before the range: on a mesh in first-use order the
-  // largest index so far is the newest vertex, which that block almost surely uses. A guess too
-  // large only defers more corners; one too small is found by the range before (an index of its
-  // own_from[r + 1] or more), and then the caller checks the indices and sums as usual.
-  const std::uint32_t* indices = mesh.indices.data();
-  const auto vertex_count = std::uint32_t(mesh.vertex_count());
-  const std::size_t faces = mesh.face_count();
-  auto block_range = [&](std::size_t b) {
-    return index_range(indices, 3 * b * faces_per_block, 3 * std::min(faces, (b + 1) * faces_per_block));
-  };
-  for (std::size_t r = 1; r < ranges->ranges(); ++r)
-    ranges->own_from[r] =
-        std::max(ranges->own_from[r - 1], std::min(vertex_count, block_range(ranges->first_block[r] - 1).max + 1));
-  if (!face_ranges_pay(mesh, *ranges)) return std::nullopt;
-  const std::size_t blocks = ranges->first_block.back();
-  bounds.min_vertex.resize(blocks);
-  bounds.max_vertex.resize(blocks);
-  return face_range_sums(mesh, bounds, &bounds, weighting, scale, *ranges, out, undecided);
-}
-
 BoundedSums record_sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                 std::span<Vec3> out, std::uint8_t* undecided, const Topology* lists_of) {
-  if (const std::optional<FaceRanges> ranges = known_face_ranges(mesh, bounds))
-    return *face_range_sums(mesh, bounds, nullptr, weighting, scale, *ranges, out, undecided);
+                                 std::span<Vec3> out, std::uint8_t* undecided, const RangeFaces* listed) {
   BoundedSums sums;
   std::mutex mutex;
-  const RangeFaces* listed = lists_of ? lists_of->range_faces() : nullptr;
   const VertexPartition partition = vertex_partition(mesh.vertex_count(), mesh.face_count(), bounds);
   // Lists made for another partition (a Topology first used on another thread count) are not used.
   if (listed && !(listed->partition == partition)) listed = nullptr;

@@ -54,7 +54,8 @@ bool bounded_sums(const Topology& topology, const MeshView& mesh, const MeshView
                   std::span<Vec3> out, Diagnostics& diagnostics, BoundReport& report) {
   const std::size_t count = out.size();
   const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(count);
-  const BoundedSums sums = sums_by_bound(summed, bounds, weighting, scale, out, undecided.get(), offsets, &topology);
+  const BoundedSums sums =
+      sums_by_bound(summed, bounds, weighting, scale, out, undecided.get(), offsets, topology.range_faces());
   diagnostics.degenerate_faces = sums.degenerate_faces;
   const BoundCounts first = sums.bound;
   report.undecided = first.undecided;

@@ -321,8 +321,8 @@ void exact_lengths(const MeshView& mesh, const BlockBounds& bounds, Weighting we
 
 BoundedSums sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
                           std::span<Vec3> out, std::uint8_t* undecided, const std::uint32_t* corner_offsets,
-                          const Topology* lists_of) {
-  if (mesh.triangles_only()) return record_sums_by_bound(mesh, bounds, weighting, scale, out, undecided, lists_of);
+                          const RangeFaces* listed) {
+  if (mesh.triangles_only()) return record_sums_by_bound(mesh, bounds, weighting, scale, out, undecided, listed);
   if (corner_offsets) {
     const SumResult sums = accumulate_vertex_sums(mesh, bounds, weighting, scale, out, {});
     return {sums.degenerate_faces,
@@ -339,13 +339,12 @@ BoundedSums sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weigh
 // corner and, for area weighting, a square root per face; an integer count of the terms lets the
 // bound of bounded_sums.hpp decide almost every vertex instead (measured in docs/normals.md, The
 // cancellation test without length sums).
-namespace {
-
-// The rest of normals_with_counts after its sums: the vertices the bound left undecided.
-Diagnostics decide_bounded(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                           std::span<Vec3> out, const BoundedSums& sums, std::uint8_t* undecided, BoundReport* report) {
+Diagnostics normals_with_counts(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
+                                std::span<Vec3> out, BoundReport* report) {
   const std::size_t vertices = out.size();
   Diagnostics diagnostics;
+  const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(vertices);
+  const BoundedSums sums = sums_by_bound(mesh, bounds, weighting, scale, out, undecided.get());
   diagnostics.degenerate_faces = sums.degenerate_faces;
   const BoundCounts bound = sums.bound;
   if (report) report->undecided = bound.undecided;
@@ -356,32 +355,12 @@ Diagnostics decide_bounded(const MeshView& mesh, const BlockBounds& bounds, Weig
   diagnostics.isolated_vertices = bound.empty;  // no term: their sums stayed zero
   if (bound.undecided == 0) return diagnostics;
   const LargeBuffer<float> magnitudes = make_large_buffer<float>(vertices);
-  exact_lengths(mesh, bounds, weighting, scale, undecided, magnitudes.get());
+  exact_lengths(mesh, bounds, weighting, scale, undecided.get(), magnitudes.get());
   const float* totals = magnitudes.get();
   decide_undecided(
-      mesh, weighting, scale, out, undecided, [totals](std::size_t n, std::vector<float>&) { return totals[n]; },
+      mesh, weighting, scale, out, undecided.get(), [totals](std::size_t n, std::vector<float>&) { return totals[n]; },
       diagnostics);
   return diagnostics;
-}
-
-}  // namespace
-
-Diagnostics normals_with_counts(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                std::span<Vec3> out, BoundReport* report) {
-  const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(out.size());
-  const BoundedSums sums = sums_by_bound(mesh, bounds, weighting, scale, out, undecided.get());
-  return decide_bounded(mesh, bounds, weighting, scale, out, sums, undecided.get(), report);
-}
-
-std::optional<Diagnostics> checking_normals_with_counts(const MeshView& mesh, Weighting weighting, float scale,
-                                                        std::span<Vec3> out) {
-  if (!mesh.triangles_only()) return std::nullopt;
-  const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(out.size());
-  BlockBounds bounds;
-  const std::optional<BoundedSums> sums =
-      checking_face_range_sums(mesh, weighting, scale, out, undecided.get(), bounds);
-  if (!sums) return std::nullopt;
-  return decide_bounded(mesh, bounds, weighting, scale, out, *sums, undecided.get(), nullptr);
 }
 
 Diagnostics normals_on_renumbered_copy(const MeshView& mesh, std::span<const std::uint32_t> new_to_old,
@@ -428,17 +407,12 @@ Diagnostics compute(const MeshView& mesh, const detail::BlockBounds& bounds, flo
 Diagnostics vertex_normals(const MeshView& mesh, std::span<Vec3> out, const NormalOptions& options) {
   const float scale = detail::check_positions(mesh.positions);
   detail::check_faces(mesh);
+  const detail::BlockBounds bounds = detail::check_indices(mesh);
   detail::check_output_size(out.size(), mesh.vertex_count(), "vertices");
   Diagnostics diagnostics;
   if (!options.weld) {
-    // A mesh in good order on more than one thread checks its indices as it sums them
-    // (docs/normals.md, Face ranges); where that does not apply, they are checked first.
-    std::optional<Diagnostics> checked;
-    if (!detail::visits_vertices_poorly(mesh))
-      checked = detail::checking_normals_with_counts(mesh, options.weighting, scale, out);
-    diagnostics = checked ? *checked : compute(mesh, detail::check_indices(mesh), scale, out, options);
+    diagnostics = compute(mesh, bounds, scale, out, options);
   } else {
-    detail::check_indices(mesh);
     // Adjacency over welded vertices: each corner points at the first vertex with its
     // position; that vertex's normal is then copied to every vertex sharing the position.
     const Weld weld = weld_vertices(mesh.positions);

@@ -22,14 +22,11 @@ bool visits_vertices_poorly(const MeshView& mesh) {
     const std::size_t begin = mesh.face_begin(b * faces_per_block);
     const auto corners =
         mesh.indices.subspan(begin, mesh.face_begin(std::min(faces, (b + 1) * faces_per_block)) - begin);
-    // Clamped: vertex_normals asks before it has checked the indices (record_sums.hpp).
-    const std::size_t last_run = seen.size() - 1;
     for (const std::uint32_t v : corners) {
-      const std::size_t run = std::min<std::size_t>(v >> run_shift, last_run);
-      runs += seen[run] == 0;
-      seen[run] = 1;
+      runs += seen[v >> run_shift] == 0;
+      seen[v >> run_shift] = 1;
     }
-    for (const std::uint32_t v : corners) seen[std::min<std::size_t>(v >> run_shift, last_run)] = 0;
+    for (const std::uint32_t v : corners) seen[v >> run_shift] = 0;  // cheaper than clearing all
   }
   return runs > sampled * (faces_per_block / 4);
 }

@@ -3,7 +3,6 @@
 #pragma once
 
 #include <functional>
-#include <optional>
 #include <span>
 
 #include "mesh_scan.hpp"
@@ -64,13 +63,6 @@ Diagnostics normals_with_lengths(const MeshView& mesh, const BlockBounds& bounds
 // bitwise the same result, and what vertex_normals uses (docs/normals.md).
 Diagnostics normals_with_counts(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
                                 std::span<Vec3> out, BoundReport* report = nullptr);
-
-// normals_with_counts for a mesh whose indices are not checked yet, with the check folded into
-// the sums (record_sums.hpp, checking_face_range_sums). Nothing, with out unspecified, where
-// that does not apply or finds the indices broken: the caller then checks them (and throws for a
-// bad one) and calls normals_with_counts.
-std::optional<Diagnostics> checking_normals_with_counts(const MeshView& mesh, Weighting weighting, float scale,
-                                                        std::span<Vec3> out);
 
 // vertex_normals over a Topology, for callers that have checked the positions (size, finite)
 // and hold their scale: no second pass over them, and options.strict is the caller's to apply.

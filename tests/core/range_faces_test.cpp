@@ -7,13 +7,11 @@
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
-#include <algorithm>
 #include <cstring>
 #include <vector>
 
 #include "../../src/core/mesh_scan.hpp"
 #include "../../src/core/range_faces.hpp"
-#include "../../src/core/record_sums.hpp"
 #include "normalkit/generate.hpp"
 #include "normalkit/normals.hpp"
 #include "normalkit/topology.hpp"
@@ -92,18 +90,11 @@ TEST(RangeFaces, NothingIsListedForOneRangeOrBeyondTheCapOrForPolygons) {
 }
 
 // A sphere with zero-area faces throughout (each 61st face's second corner moved onto its
-// first, which also flattens the faces that share that edge) and new positions per frame, its
-// faces in reverse order: the first faces then reach up to the last vertices, so the face
-// ranges of record_sums.cpp would defer most corners and the sums take the vertex ranges, whose
-// lists these tests are about (checked in expect_per_frame_sums_bitwise).
+// first, which also flattens the faces that share that edge) and new positions per frame.
 nk::Mesh damaged_sphere() {
   nk::Mesh m = nk::icosphere(7);
   for (std::size_t f = 0; f < m.indices.size() / 3; f += 61)
     m.positions[m.indices[3 * f + 1]] = m.positions[m.indices[3 * f]];
-  const std::size_t faces = m.indices.size() / 3;
-  for (std::size_t f = 0; f < faces / 2; ++f)
-    std::swap_ranges(m.indices.begin() + std::ptrdiff_t(3 * f), m.indices.begin() + std::ptrdiff_t(3 * f + 3),
-                     m.indices.begin() + std::ptrdiff_t(3 * (faces - 1 - f)));
   return m;
 }
 
@@ -116,7 +107,6 @@ void expect_bitwise(const std::vector<nk::Vec3>& a, const std::vector<nk::Vec3>&
 // from-scratch ones bit for bit, and the first of those calls listed the shared blocks' faces
 // for this thread count's partition, including the guarded last vertex's.
 void expect_per_frame_sums_bitwise(const nk::Mesh& m, const nk::MeshView& next, int threads) {
-  ASSERT_FALSE(nk::detail::face_ranges_apply(m.view(), nk::detail::check_indices(m.view())));
   const nk::Topology topology = nk::Topology::build(m.view());
   for (const nk::Weighting w :
        {nk::Weighting::Uniform, nk::Weighting::Angle, nk::Weighting::Area, nk::Weighting::Max,

@@ -5,9 +5,10 @@
 // any face order up to the rounding of its sums, and keeping the order keeps the bits. This is
 // the asking. A scan whose faces come in an order unrelated to where they lie (the subdivided
 // elephant of the benchmarks: a vertex's faces up to a million faces apart) makes every
-// per-vertex pass a cache miss per corner; in vertex-cache order its vertex normals take 40-55%
-// less time, which pays for the reordering after some tens of frames over a reused Topology, and
-// a GPU drawing the index buffer shades fewer vertices per triangle.
+// per-vertex pass a cache miss per corner; in this order its vertex normals take 55-60% less
+// time, which pays for the reordering after some tens of frames over a reused Topology. The
+// order is tuned for such CPU passes, not for a GPU's vertex cache (for an index buffer a GPU
+// draws, use meshoptimizer's meshopt_optimizeVertexCache).
 //
 // Use: new_to_old = vertex_cache_face_order(mesh); mesh = renumber_faces(std::move(mesh),
 // new_to_old); then, usually, renumber_vertices(mesh, first_use_order(mesh)) (split.hpp), since
@@ -23,7 +24,7 @@
 namespace nk {
 
 // The faces in meshoptimizer's FIFO vertex-cache order (meshopt_optimizeVertexCacheFifo, the
-// Tipsify algorithm of Sander, Nehab and Barczak 2007, with a 16-entry cache), as new_to_old:
+// Tipsify algorithm of Sander, Nehab and Barczak 2007, with an 8-entry cache), as new_to_old:
 // face n of the reordered mesh is face new_to_old[n]. Polygons take part as fans of triangles
 // and keep their place as one face. Validates the mesh (nk::Error).
 std::vector<std::uint32_t> vertex_cache_face_order(const MeshView& mesh);

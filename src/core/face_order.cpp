@@ -30,9 +30,17 @@ namespace {
 
 constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
 
-// The size of the FIFO cache Tipsify models. meshoptimizer's documentation asks for one below the
-// GPU's; 16 is the usual choice. Not tuned: the CPU kernels were measured after 16 only.
-constexpr unsigned cache_size = 16;
+// The size of the FIFO cache Tipsify models, chosen for the CPU kernels rather than for a GPU's
+// cache (meshoptimizer's documentation asks for one below the GPU's; 16 is the usual choice).
+// Measured on 2026-12-25 (two threads, area weighting, medians of 7; docs/gpu-output-and-
+// orientation.md, Face order): on the subdivided elephant the vertex normals over a Topology
+// took 9.5-9.6 ms after an order for 7 or 8 entries, against 11.6-12.4 for 9, 10, 12 and 16 and
+// 12.7-12.8 for 4 and 6; from scratch 11.3-11.4 against 13.0-14.7; corner normals at 30 degrees
+// 37-38 against 41-45. On a face-shuffled 5.2 M sphere the same: 8.9-9.0 against 9.5-10.6 ms
+// over a Topology. With 8 entries Tipsify rarely finds a next vertex that would stay cached and
+// moves on through the mesh, so the order sweeps it; a 16-entry FIFO then misses 0.98 vertices
+// per triangle instead of 0.62, which costs a GPU but not these passes.
+constexpr unsigned cache_size = 8;
 
 using Triangle = std::array<std::uint32_t, 3>;
 

@@ -144,7 +144,9 @@ TEST(VertexCacheFaceOrder, ShuffledSphereComesBackSharingVertices) {
   const Mesh ordered = renumber_faces(scattered, order);
   const double after = fifo_misses_per_triangle(ordered.view());
   EXPECT_GT(before, 2.5);  // shuffled: almost no reuse
-  EXPECT_LT(after, 0.8);   // Tipsify on a regular mesh: ~0.7 for a 16-entry cache
+  // Tipsify for an 8-entry cache sweeps the mesh (face_order.cpp): about one miss per triangle
+  // (0.99 here), a third of the shuffled order's.
+  EXPECT_LT(after, 1.05);
   // Each face is the same face, corners in the same order: face normals are bitwise those of
   // the face it came from.
   std::vector<Vec3> old_normals(sphere.face_count()), new_normals(sphere.face_count());
@@ -179,7 +181,7 @@ TEST(VertexCacheFaceOrder, PolygonsMoveAsWholeFaces) {
   const std::vector<std::uint32_t> order = vertex_cache_face_order(scattered.view());
   ASSERT_TRUE(is_permutation_of_faces(order, grid.face_count()));
   const Mesh ordered = renumber_faces(scattered, order);
-  EXPECT_LT(fifo_misses_per_triangle(ordered.view()), 0.5 * fifo_misses_per_triangle(scattered.view()));
+  EXPECT_LT(fifo_misses_per_triangle(ordered.view()), 0.55 * fifo_misses_per_triangle(scattered.view()));
 }
 
 TEST(VertexCacheFaceOrder, RepeatedAndDegenerateTrianglesAreEachPlacedOnce) {
@@ -252,7 +254,7 @@ TEST(VertexCacheFaceOrder, RealScanInSubdivisionOrder) {
   const std::vector<std::uint32_t> order = vertex_cache_face_order(elephant);
   ASSERT_TRUE(is_permutation_of_faces(order, elephant.face_count()));
   const Mesh ordered = renumber_faces(elephant, order);
-  EXPECT_LT(fifo_misses_per_triangle(ordered.view()), 0.8 * fifo_misses_per_triangle(elephant.view()));
+  EXPECT_LT(fifo_misses_per_triangle(ordered.view()), 0.55 * fifo_misses_per_triangle(elephant.view()));
   // Renumbering the vertices after it, as the CLI does, changes no face normal.
   const Mesh renumbered = renumber_vertices(ordered, first_use_order(ordered.view()));
   std::vector<Vec3> a(elephant.face_count()), b(elephant.face_count());

@@ -4,14 +4,15 @@
 // The ordering itself is meshoptimizer's meshopt_optimizeVertexCacheFifo (Tipsify: Sander,
 // Nehab and Barczak, "Fast Triangle Reordering for Vertex Locality and Reduced Overdraw", 2007).
 // We chose it over meshopt_optimizeVertexCache (Forsyth's scoring), measured on the subdivided
-// elephant of the benchmarks (5.7 M triangles): 490 against 1305 ms to compute, and the vertex
-// normals after it 14.6 against 16.4 ms (from 32.4 as is; two threads). meshoptimizer returns
-// reordered indices, not the permutation, so each output triangle is matched back to the input
-// triangle it is: input triangles are bucketed by their smallest vertex with their corners
-// rotated to start there (a rotation is the same triangle; meshoptimizer never reverses one),
-// and each output triangle takes the first unused input triangle of its bucket with the same
-// rotated corners. Identical triangles are interchangeable, so any of them is right. (A vertex
-// id of none cannot occur: validate() caps the vertex count below it.)
+// elephant of the benchmarks (5.7 M triangles) with a 16-entry model: 490 against 1305 ms to
+// compute, and the vertex normals after it 14.6 against 16.4 ms (from 32.4 as is; two threads).
+// meshoptimizer returns reordered indices, not the permutation, so each output triangle is
+// matched back to the input triangle it is: input triangles are bucketed by their smallest
+// vertex with their corners rotated to start there (a rotation is the same triangle;
+// meshoptimizer never reverses one), and each output triangle takes the first unused input
+// triangle of its bucket with the same rotated corners. Identical triangles are
+// interchangeable, so any of them is right. (A vertex id of none cannot occur: validate() caps
+// the vertex count below it.)
 #include "normalkit/face_order.hpp"
 
 #include <algorithm>

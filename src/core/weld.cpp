@@ -10,9 +10,10 @@
 // costs one random access to the table and one to that array, and nothing is allocated per
 // vertex. Both accesses are random by nature, so the loop prefetches a vertex's slot sixteen
 // vertices ahead and the key that slot names eight ahead. Before the table, 1024 buckets of the
-// last vertex found (RecentPositions, in L1) answer most of a soup's repeats. The table is sized from the share of
-// distinct positions in the first 64K: on the virtual machines we measured on, first-touching
-// fresh memory costs more than the hashing itself (docs/io-ply-stl.md has the numbers).
+// last vertex found (RecentPositions, in L1) answer most of a soup's repeats. The table is sized
+// from the share of distinct positions in the first 64K: on the virtual machines we measured on,
+// first-touching fresh memory costs more than the hashing itself (docs/io-ply-stl.md has the
+// numbers).
 //
 // Tolerance weld. A repeat of a position gets the answer of its first occurrence, so the exact
 // weld runs first and the tolerance rule only sees distinct positions. Those go through a hash

@@ -506,15 +506,26 @@ void add_attributes_and_names(Mesh& mesh, const std::vector<std::uint16_t>& attr
   mesh.comments = std::move(names);
 }
 
+// Corners are numbered with 32-bit indices.
+void check_corner_count(std::size_t corners) {
+  if (corners > std::numeric_limits<std::uint32_t>::max()) throw Error("STL: too many triangles for 32-bit indices");
+}
+
+// The welded mesh: a vertex at each representative corner's position (position_of(corner)), the
+// corners indexing them.
+template <typename PositionOf>
+void take_weld(Mesh& mesh, Weld weld, const PositionOf& position_of) {
+  mesh.positions.reserve(weld.representatives.size());
+  for (const std::uint32_t corner : weld.representatives) mesh.positions.push_back(position_of(corner));
+  mesh.indices = std::move(weld.remap);
+}
+
 Mesh mesh_from_soup(Soup soup, const ReadOptions& options) {
   Mesh mesh;
-  if (soup.corners.size() > std::numeric_limits<std::uint32_t>::max())
-    throw Error("STL: too many triangles for 32-bit indices");
+  check_corner_count(soup.corners.size());
   if (options.weld_stl) {
-    Weld weld = weld_vertices(soup.corners, {.tolerance = options.stl_weld_tolerance});
-    mesh.positions.reserve(weld.representatives.size());
-    for (const std::uint32_t corner : weld.representatives) mesh.positions.push_back(soup.corners[corner]);
-    mesh.indices = std::move(weld.remap);
+    take_weld(mesh, weld_vertices(soup.corners, {.tolerance = options.stl_weld_tolerance}),
+              [&](std::uint32_t corner) { return soup.corners[corner]; });
   } else {
     mesh.positions = std::move(soup.corners);
     mesh.indices.resize(mesh.positions.size());
@@ -529,16 +540,13 @@ Mesh mesh_from_soup(Soup soup, const ReadOptions& options) {
 // read_binary is never made. The same mesh as mesh_from_soup(read_binary(...)).
 Mesh read_binary_welded(std::string_view bytes, const std::string& name, const ReadOptions& options) {
   const std::size_t triangles = load_u32_le(bytes.data() + header_size);
-  if (3 * triangles > std::numeric_limits<std::uint32_t>::max())
-    throw Error("STL: too many triangles for 32-bit indices");
+  check_corner_count(3 * triangles);
   check_finite_records(bytes, name, triangles);
   const PositionRecords corners{reinterpret_cast<const std::byte*>(bytes.data() + first_record), triangles, record_size,
                                 12, 3};
-  Weld weld = weld_position_records(corners, {.tolerance = options.stl_weld_tolerance});
   Mesh mesh;
-  mesh.positions.reserve(weld.representatives.size());
-  for (const std::uint32_t corner : weld.representatives) mesh.positions.push_back(corners.position(corner));
-  mesh.indices = std::move(weld.remap);
+  take_weld(mesh, weld_position_records(corners, {.tolerance = options.stl_weld_tolerance}),
+            [&](std::uint32_t corner) { return corners.position(corner); });
   add_attributes_and_names(mesh, record_attributes(bytes, triangles), header_names(bytes));
   return mesh;
 }

@@ -22,7 +22,8 @@
 //                     vertex order, as the peer benchmark makes its real-scan mesh;
 //   elephant-5.7M-face-order  the same after `normalkit normals --reorder-faces`'s reordering
 //                     (vertex-cache face order, vertices in first use), whose cost is
-//                     vertex_cache_face_order/elephant-5.7M.
+//                     vertex_cache_face_order/elephant-5.7M (/gpu: the order for a GPU,
+//                     nk::FaceOrderFor::Gpu, which `--reorder-faces=gpu` computes).
 // Each mesh is made once, on first use, and kept: making the 5.2 M sphere costs more than many
 // iterations of what is measured.
 //
@@ -317,10 +318,10 @@ void topology_build(benchmark::State& state, const MeshCase& c, int threads) {
 }
 
 // The face reordering of --reorder-faces itself (one thread: meshoptimizer's is sequential).
-void face_order(benchmark::State& state, const MeshCase& c) {
+void face_order(benchmark::State& state, const MeshCase& c, nk::FaceOrderFor target) {
   const nk::Mesh& mesh = prepared(c).mesh;
   for (auto _ : state) {
-    const std::vector<std::uint32_t> order = nk::vertex_cache_face_order(mesh.view());
+    const std::vector<std::uint32_t> order = nk::vertex_cache_face_order(mesh.view(), target);
     benchmark::DoNotOptimize(order.data());
   }
   state.counters["triangles/s"] =
@@ -351,8 +352,12 @@ int main(int argc, char** argv) {
                    c.name.c_str(), source_file(c).string().c_str());
       continue;
     }
-    if (c.source == Source::Elephant)
-      add("vertex_cache_face_order/" + c.name, [&c](benchmark::State& s) { face_order(s, c); });
+    if (c.source == Source::Elephant) {
+      add("vertex_cache_face_order/" + c.name,
+          [&c](benchmark::State& s) { face_order(s, c, nk::FaceOrderFor::CpuPasses); });
+      add("vertex_cache_face_order/" + c.name + "/gpu",
+          [&c](benchmark::State& s) { face_order(s, c, nk::FaceOrderFor::Gpu); });
+    }
     for (int threads : {1, 2}) {
       const std::string suffix = "/threads:" + std::to_string(threads);
       add("face_normals/" + c.name + suffix, [&c, threads](benchmark::State& s) { face_normals(s, c, threads); });

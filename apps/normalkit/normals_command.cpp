@@ -65,7 +65,7 @@ struct NormalsArguments {
   std::optional<double> weld_tolerance;
   bool orient = false;
   bool reorder = false;
-  bool reorder_faces = false;
+  std::string reorder_faces;    // --reorder-faces[=cpu|gpu] as given; empty: not given
   std::string weighted_normal;  // the spec as given; empty: not given
   std::string encoding;         // --encoding as given; empty: the writer's default
 
@@ -163,8 +163,10 @@ void reorder_vertices(Mesh& mesh, std::vector<std::array<std::uint32_t, 2>>& sha
 // then the vertices renumbered as --reorder does, since their old numbering follows the old face
 // order. It costs more than it saves in one normal computation; it pays for what reads the
 // mesh many times (a reused Topology, a GPU drawing it), docs/gpu-output-and-orientation.md.
-void reorder_faces_and_vertices(Mesh& mesh, ListedInputs& listed) {
-  const std::vector<std::uint32_t> new_to_old = vertex_cache_face_order(mesh);
+// `target` is the flag's value: "cpu" (the default) or "gpu".
+void reorder_faces_and_vertices(Mesh& mesh, ListedInputs& listed, const std::string& target) {
+  const std::vector<std::uint32_t> new_to_old =
+      vertex_cache_face_order(mesh, target == "gpu" ? FaceOrderFor::Gpu : FaceOrderFor::CpuPasses);
   mesh = renumber_faces(std::move(mesh), new_to_old);
   for (std::vector<std::uint8_t>* per_face : {&listed.flat, &listed.strength}) {
     if (per_face->empty()) continue;
@@ -338,8 +340,9 @@ void run_normals(const NormalsArguments& arguments) {
     listed.strength = per_face_values(listed.face_strengths, arguments.face_strength_file, mesh.face_count(), 1);
   if (arguments.orient)
     summary.orientation = timings.run("orient", "orienting faces", [&] { return orient_mesh(mesh, arguments.weld); });
-  if (arguments.reorder_faces)
-    timings.run("reorder", "reordering faces and vertices", [&] { reorder_faces_and_vertices(mesh, listed); });
+  if (!arguments.reorder_faces.empty())
+    timings.run("reorder", "reordering faces and vertices",
+                [&] { reorder_faces_and_vertices(mesh, listed, arguments.reorder_faces); });
   else if (arguments.reorder)
     timings.run("reorder", "reordering vertices", [&] { reorder_vertices(mesh, listed.sharp_edges); });
   summary.input_vertices = mesh.vertex_count();
@@ -468,10 +471,13 @@ Command add_normals_command(CLI::App& app) {
   command->add_flag("--reorder", arguments->reorder,
                     "Renumber vertices in order of first use by the faces (faster on scattered vertex orders; "
                     "faces keep their order)");
-  command->add_flag(
-      "--reorder-faces", arguments->reorder_faces,
-      "Reorder faces for vertex locality (vertex-cache order, within runs of equal material, group and "
-      "smoothing group), then renumber vertices as --reorder does; pays when the mesh is read many times");
+  // A flag with an optional value: --reorder-faces is --reorder-faces=cpu.
+  command
+      ->add_flag("--reorder-faces{cpu}", arguments->reorder_faces,
+                 "Reorder faces for vertex locality (vertex-cache order, within runs of equal material, group and "
+                 "smoothing group), then renumber vertices as --reorder does; pays when the mesh is read many times. "
+                 "=cpu (the default): for normalkit's and other CPU passes; =gpu: for a GPU's vertex cache")
+      ->check(CLI::IsMember({"cpu", "gpu"}));
   // face-influence and --face-strength only make sense together: each without the other is a
   // usage error, found once every option is parsed.
   command->final_callback([arguments] {

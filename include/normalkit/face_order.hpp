@@ -7,8 +7,8 @@
 // elephant of the benchmarks: a vertex's faces up to a million faces apart) makes every
 // per-vertex pass a cache miss per corner; in this order its vertex normals take 55-60% less
 // time, which pays for the reordering after some tens of frames over a reused Topology. The
-// order is tuned for such CPU passes, not for a GPU's vertex cache (for an index buffer a GPU
-// draws, use meshoptimizer's meshopt_optimizeVertexCache).
+// default order is tuned for such CPU passes; FaceOrderFor::Gpu tunes it for a GPU's vertex
+// cache instead, for an index buffer a GPU draws.
 //
 // Use: new_to_old = vertex_cache_face_order(mesh); mesh = renumber_faces(std::move(mesh),
 // new_to_old); then, usually, renumber_vertices(mesh, first_use_order(mesh)) (split.hpp), since
@@ -23,18 +23,31 @@
 
 namespace nk {
 
+// What a face order is for: the size of the FIFO cache the order is made for.
+enum class FaceOrderFor {
+  // normalkit's per-vertex passes on a CPU (vertex normals, corner normals, a reused Topology):
+  // an 8-entry cache, which makes the order sweep the mesh. It measured fastest for those passes,
+  // but a GPU's cache then transforms ~1 vertex per triangle, more than the subdivided elephant
+  // of the benchmarks as read (0.91).
+  CpuPasses,
+  // A GPU drawing the index buffer: a 16-entry cache, ~0.6 vertices per triangle on a FIFO of 16,
+  // and the fewest of the orders measured on the NVIDIA-, AMD- and Intel-like models of
+  // meshoptimizer's analyzer (docs/gpu-output-and-orientation.md, Face order).
+  Gpu,
+};
+
 // The faces in meshoptimizer's FIFO vertex-cache order (meshopt_optimizeVertexCacheFifo, the
-// Tipsify algorithm of Sander, Nehab and Barczak 2007, with an 8-entry cache), as new_to_old:
-// face n of the reordered mesh is face new_to_old[n]. Polygons take part as fans of triangles
-// and keep their place as one face. Validates the mesh (nk::Error).
-std::vector<std::uint32_t> vertex_cache_face_order(const MeshView& mesh);
+// Tipsify algorithm of Sander, Nehab and Barczak 2007, with the cache of `target`), as
+// new_to_old: face n of the reordered mesh is face new_to_old[n]. Polygons take part as fans of
+// triangles and keep their place as one face. Validates the mesh (nk::Error).
+std::vector<std::uint32_t> vertex_cache_face_order(const MeshView& mesh, FaceOrderFor target = FaceOrderFor::CpuPasses);
 
 // The same for a whole Mesh, reordering within each run of consecutive faces that share their
 // material, group, smoothing group and glTF primitive (face_materials, face_groups,
 // face_smoothing_groups, face property "gltf_primitive"), so that an OBJ or glTF written after
 // it switches material, group and primitive as often as the input did. Also checks that each of
 // those per-face arrays is empty or has one entry per face (nk::Error naming it).
-std::vector<std::uint32_t> vertex_cache_face_order(const Mesh& mesh);
+std::vector<std::uint32_t> vertex_cache_face_order(const Mesh& mesh, FaceOrderFor target = FaceOrderFor::CpuPasses);
 
 // Renumbering faces: face n of the result is face new_to_old[n] of `mesh`, which must be a
 // permutation of [0, face_count) (nk::Error otherwise). Each face keeps its corners in their

@@ -31,17 +31,20 @@ namespace {
 
 constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
 
-// The size of the FIFO cache Tipsify models, chosen for the CPU kernels rather than for a GPU's
-// cache (meshoptimizer's documentation asks for one below the GPU's; 16 is the usual choice).
-// Measured on 2026-12-25 (two threads, area weighting, medians of 7; docs/gpu-output-and-
-// orientation.md, Face order): on the subdivided elephant the vertex normals over a Topology
-// took 9.5-9.6 ms after an order for 7 or 8 entries, against 11.6-12.4 for 9, 10, 12 and 16 and
-// 12.7-12.8 for 4 and 6; from scratch 11.3-11.4 against 13.0-14.7; corner normals at 30 degrees
-// 37-38 against 41-45. On a face-shuffled 5.2 M sphere the same: 8.9-9.0 against 9.5-10.6 ms
-// over a Topology. With 8 entries Tipsify rarely finds a next vertex that would stay cached and
-// moves on through the mesh, so the order sweeps it; a 16-entry FIFO then misses 0.98 vertices
-// per triangle instead of 0.62, which costs a GPU but not these passes.
-constexpr unsigned cache_size = 8;
+// The size of the FIFO cache Tipsify models for each target (meshoptimizer's documentation asks
+// for one below the GPU's; 16 is the usual choice). Measured on 2026-12-25 (docs/gpu-output-and-
+// orientation.md, Face order):
+// - CpuPasses, 8. Two threads, area weighting, medians of 7: on the subdivided elephant the
+//   vertex normals over a Topology took 9.5-9.6 ms after an order for 7 or 8 entries, against
+//   11.6-12.4 for 9, 10, 12 and 16 and 12.7-12.8 for 4 and 6; from scratch 11.3-11.4 against
+//   13.0-14.7; corner normals at 30 degrees 37-38 against 41-45. On a face-shuffled 5.2 M sphere
+//   the same: 8.9-9.0 against 9.5-10.6 ms over a Topology. With 8 entries Tipsify rarely finds a
+//   next vertex that would stay cached and moves on through the mesh, so the order sweeps it.
+// - Gpu, 16. meshopt_analyzeVertexCache on the subdivided elephant: 0.62 vertices per triangle
+//   on a 16-entry FIFO (8 entries: 0.98), 0.83 on the NVIDIA-like model (32, 32, 32), 0.70 on
+//   the AMD-like (14, 64, 128), 0.60 on the Intel-like (128); meshopt_optimizeVertexCache
+//   (Forsyth's scoring) gave 0.68, 0.84, 0.74 and 0.60 in 2.5 times the time.
+unsigned cache_size(FaceOrderFor target) { return target == FaceOrderFor::Gpu ? 16 : 8; }
 
 using Triangle = std::array<std::uint32_t, 3>;
 
@@ -100,7 +103,7 @@ std::size_t run_triangles(const MeshView& mesh, std::size_t begin, std::size_t e
 // The faces [begin, end) of mesh in FIFO vertex-cache order, appended to order. A polygon goes
 // in as the fan (c0, ci, ci+1) and takes the place of the first of its triangles in the output.
 // A triangle mesh ordered whole goes in as it is, without a run-local copy.
-void order_run(const MeshView& mesh, std::size_t begin, std::size_t end, RunScratch& s,
+void order_run(const MeshView& mesh, std::size_t begin, std::size_t end, unsigned cache, RunScratch& s,
                std::vector<std::uint32_t>& order) {
   if (end - begin < 3) {  // nothing to reorder
     for (std::size_t f = begin; f < end; ++f) order.push_back(std::uint32_t(f));
@@ -113,7 +116,7 @@ void order_run(const MeshView& mesh, std::size_t begin, std::size_t end, RunScra
   auto face_of = [&](std::size_t t) { return as_is ? std::uint32_t(t) : s.triangle_face[t]; };
 
   s.reordered.resize(triangles.size());
-  meshopt_optimizeVertexCacheFifo(s.reordered.data(), triangles.data(), triangles.size(), vertices, cache_size);
+  meshopt_optimizeVertexCacheFifo(s.reordered.data(), triangles.data(), triangles.size(), vertices, cache);
 
   // Buckets of input triangles by smallest vertex (counting sort), each entry holding the other
   // two corners in rotated order and the triangle, so that a match reads one bucket and no
@@ -144,13 +147,14 @@ void order_run(const MeshView& mesh, std::size_t begin, std::size_t end, RunScra
   }
 }
 
-// Ordering each run of faces [run_starts[i], run_starts[i + 1]).
-std::vector<std::uint32_t> order_runs(const MeshView& mesh, std::span<const std::size_t> run_starts) {
+// Ordering each run of faces [run_starts[i], run_starts[i + 1]) for target.
+std::vector<std::uint32_t> order_runs(const MeshView& mesh, std::span<const std::size_t> run_starts,
+                                      FaceOrderFor target) {
   RunScratch scratch;
   std::vector<std::uint32_t> order;
   order.reserve(mesh.face_count());
   for (std::size_t r = 0; r + 1 < run_starts.size(); ++r)
-    order_run(mesh, run_starts[r], run_starts[r + 1], scratch, order);
+    order_run(mesh, run_starts[r], run_starts[r + 1], cache_size(target), scratch, order);
   return order;
 }
 
@@ -211,16 +215,16 @@ void reorder_corners(std::vector<std::uint32_t>& values, const MeshView& mesh,
 
 }  // namespace
 
-std::vector<std::uint32_t> vertex_cache_face_order(const MeshView& mesh) {
+std::vector<std::uint32_t> vertex_cache_face_order(const MeshView& mesh, FaceOrderFor target) {
   validate(mesh);
   const std::size_t starts[] = {0, mesh.face_count()};
-  return order_runs(mesh, starts);
+  return order_runs(mesh, starts, target);
 }
 
-std::vector<std::uint32_t> vertex_cache_face_order(const Mesh& mesh) {
+std::vector<std::uint32_t> vertex_cache_face_order(const Mesh& mesh, FaceOrderFor target) {
   validate(mesh.view());
   check_face_data(mesh, "vertex_cache_face_order");
-  return order_runs(mesh.view(), run_starts(mesh));
+  return order_runs(mesh.view(), run_starts(mesh), target);
 }
 
 Mesh renumber_faces(Mesh mesh, std::span<const std::uint32_t> new_to_old) {

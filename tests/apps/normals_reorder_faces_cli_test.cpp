@@ -1,10 +1,12 @@
-// `normalkit normals --reorder-faces`: the faces come out in vertex-cache order, the same faces
-// with the same corners and normals, materials switched as often as in the input, glTF primitives
+// `normalkit normals --reorder-faces[=cpu|gpu]`: the faces come out in vertex-cache order for
+// the target (the library's order; the flag alone is =cpu), the same faces with the same corners
+// and normals, materials switched as often as in the input, glTF primitives
 // keeping their faces, and the per-face list files (--flat-faces) still naming the faces they
 // named in the input.
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <numeric>
 #include <random>
@@ -95,6 +97,41 @@ TEST_F(ReorderFacesCli, SameFacesAndNormalsInVertexCacheOrder) {
     const nk::Vec3 expected = plain_normal.at({out.positions[v].x, out.positions[v].y, out.positions[v].z});
     ASSERT_LT(nk::test::angle_degrees(out.normals[v], expected), 1e-3) << "vertex " << v;
   }
+}
+
+// The output's faces by their corner positions, in output order.
+std::vector<Corners> faces_by_corners(const nk::Mesh& mesh) {
+  std::vector<Corners> faces;
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) faces.push_back(corners_of(mesh, f));
+  return faces;
+}
+
+TEST_F(ReorderFacesCli, CpuAndGpuOrdersAreTheLibrarysAndTheFlagAloneIsCpu) {
+  const nk::Mesh input = scattered_sphere(3);
+  nk::write_mesh(path("in.ply"), input);
+  for (const char* flag : {"--reorder-faces", "--reorder-faces=cpu", "--reorder-faces=gpu"}) {
+    const std::string output = std::string(flag).substr(2) + ".ply";
+    const CliRun run = normals("in.ply", output, flag);
+    ASSERT_EQ(run.exit_code, 0) << flag << "\n" << run.out;
+  }
+  EXPECT_EQ(read_text(path("reorder-faces.ply")), read_text(path("reorder-faces=cpu.ply")));
+  // Each output has the faces in the order vertex_cache_face_order gives for its target.
+  for (const auto& [file, target] : {std::pair{"reorder-faces=cpu.ply", nk::FaceOrderFor::CpuPasses},
+                                     std::pair{"reorder-faces=gpu.ply", nk::FaceOrderFor::Gpu}}) {
+    const std::vector<std::uint32_t> order = nk::vertex_cache_face_order(input, target);
+    std::vector<Corners> expected;
+    for (const std::uint32_t f : order) expected.push_back(corners_of(input, f));
+    EXPECT_EQ(faces_by_corners(nk::read_mesh(path(file))), expected) << file;
+  }
+  EXPECT_NE(read_text(path("reorder-faces=cpu.ply")), read_text(path("reorder-faces=gpu.ply")));
+}
+
+TEST_F(ReorderFacesCli, AnUnknownTargetIsAUsageError) {
+  nk::write_mesh(path("in.ply"), scattered_sphere(1));
+  const CliRun run = normals("in.ply", "out.ply", "--reorder-faces=gpus");
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_THAT(run.out, HasSubstr("--reorder-faces: gpus not in {cpu,gpu}"));
+  EXPECT_FALSE(std::filesystem::exists(path("out.ply")));
 }
 
 TEST_F(ReorderFacesCli, MaterialsSwitchAsOftenAsInTheInput) {

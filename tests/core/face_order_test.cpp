@@ -155,6 +155,29 @@ TEST(VertexCacheFaceOrder, ShuffledSphereComesBackSharingVertices) {
   for (std::size_t n = 0; n < order.size(); ++n) ASSERT_EQ(new_normals[n], old_normals[order[n]]) << "face " << n;
 }
 
+TEST(VertexCacheFaceOrder, TheGpuOrderSuitsAGpuCacheAndTheCpuOrderDoesNot) {
+  // The same shuffled sphere ordered for each target (face_order.hpp, FaceOrderFor). On a
+  // 16-entry FIFO the GPU order transforms 0.61 vertices per triangle, the CPU order 0.99. (Even
+  // on an 8-entry FIFO the CPU order misses as often, 0.99 against 0.97: what makes it faster
+  // for the CPU passes is that it sweeps the mesh, which only their timings show.)
+  const Mesh sphere = icosphere(5);
+  const Mesh scattered = renumber_faces(sphere, shuffled(sphere.face_count(), 11));
+  const std::vector<std::uint32_t> gpu = vertex_cache_face_order(scattered.view(), FaceOrderFor::Gpu);
+  const std::vector<std::uint32_t> cpu = vertex_cache_face_order(scattered.view(), FaceOrderFor::CpuPasses);
+  ASSERT_TRUE(is_permutation_of_faces(gpu, sphere.face_count()));
+  EXPECT_EQ(cpu, vertex_cache_face_order(scattered.view()));  // the default target
+  const Mesh for_gpu = renumber_faces(scattered, gpu), for_cpu = renumber_faces(scattered, cpu);
+  EXPECT_LT(fifo_misses_per_triangle(for_gpu.view(), 16), 0.65);
+  EXPECT_GT(fifo_misses_per_triangle(for_cpu.view(), 16), 0.9);
+  // The GPU order keeps runs too: the Mesh overload with one material change at face 5000.
+  Mesh runs = scattered;
+  runs.face_materials.assign(runs.face_count(), 0);
+  std::fill(runs.face_materials.begin() + 5000, runs.face_materials.end(), 1);
+  const std::vector<std::uint32_t> in_runs = vertex_cache_face_order(runs, FaceOrderFor::Gpu);
+  ASSERT_TRUE(is_permutation_of_faces(in_runs, runs.face_count()));
+  for (std::size_t n = 0; n < in_runs.size(); ++n) ASSERT_EQ(n < 5000, in_runs[n] < 5000) << "face " << n;
+}
+
 TEST(VertexCacheFaceOrder, VertexNormalsChangeOnlyByRounding) {
   const Mesh scattered = renumber_faces(icosphere(4), shuffled(icosphere(4).face_count(), 5));
   const Mesh ordered = renumber_faces(scattered, vertex_cache_face_order(scattered.view()));
@@ -255,6 +278,10 @@ TEST(VertexCacheFaceOrder, RealScanInSubdivisionOrder) {
   ASSERT_TRUE(is_permutation_of_faces(order, elephant.face_count()));
   const Mesh ordered = renumber_faces(elephant, order);
   EXPECT_LT(fifo_misses_per_triangle(ordered.view()), 0.55 * fifo_misses_per_triangle(elephant.view()));
+  // For a GPU: 1.97 vertices per triangle on a 16-entry FIFO as read, 0.96 in the CPU order, 0.65
+  // in the GPU order.
+  const Mesh for_gpu = renumber_faces(elephant, vertex_cache_face_order(elephant, FaceOrderFor::Gpu));
+  EXPECT_LT(fifo_misses_per_triangle(for_gpu.view()), 0.7);
   // Renumbering the vertices after it, as the CLI does, changes no face normal.
   const Mesh renumbered = renumber_vertices(ordered, first_use_order(ordered.view()));
   std::vector<Vec3> a(elephant.face_count()), b(elephant.face_count());

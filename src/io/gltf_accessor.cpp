@@ -2,6 +2,7 @@
 // that exist before anything is read or allocated (glTF 2.0, 3.6.2 "Accessors").
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "gltf_source.hpp"
 #include "io_common.hpp"
@@ -149,8 +150,9 @@ std::size_t check_elements(const ViewBytes& view, std::uint64_t offset, std::uin
   return stride;
 }
 
+template <typename T>
 void apply_sparse(const tinygltf::Model& model, const tinygltf::Accessor& accessor, std::size_t components,
-                  std::vector<double>& values, const std::string& name, const std::string& what) {
+                  std::vector<T>& values, const std::string& name, const std::string& what) {
   const auto& sparse = accessor.sparse;
   if (sparse.count < 1) io::fail(name, fmt::format("{}: sparse count {} is not positive", what, sparse.count));
   if (std::size_t(sparse.count) > accessor.count)
@@ -187,14 +189,24 @@ void apply_sparse(const tinygltf::Model& model, const tinygltf::Accessor& access
                                  accessor.count));
     for (std::size_t c = 0; c < components; ++c)
       values[std::size_t(target) * components + c] =
-          load_component(value_bytes + k * value_size + c * size, accessor.componentType);
+          T(load_component(value_bytes + k * value_size + c * size, accessor.componentType));
   }
+}
+
+// Whether a component of this type is stored as a T bit for bit (UNSIGNED_INT as std::uint32_t,
+// FLOAT as float), so that tightly packed elements can be copied as they are.
+template <typename T>
+bool stored_as(int component_type) {
+  if constexpr (std::is_same_v<T, std::uint32_t>) return component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+  if constexpr (std::is_same_v<T, float>) return component_type == TINYGLTF_COMPONENT_TYPE_FLOAT;
+  return false;
 }
 
 }  // namespace
 
-std::vector<double> read_accessor(const tinygltf::Model& model, int index, const std::string& name,
-                                  const std::string& role, std::size_t zero_element_limit) {
+template <typename T>
+std::vector<T> read_accessor(const tinygltf::Model& model, int index, const std::string& name, const std::string& role,
+                             std::size_t zero_element_limit) {
   if (index < 0 || std::size_t(index) >= model.accessors.size())
     io::fail(name,
              fmt::format("{}: accessor {} does not exist (the document has {})", role, index, model.accessors.size()));
@@ -206,16 +218,20 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, const
                                component_type_name(accessor.componentType)));
   if (components == 0) io::fail(name, fmt::format("{}: type {} is not a glTF accessor type", what, accessor.type));
   const std::size_t element_size = size * components;
-  std::vector<double> values;
+  std::vector<T> values;
   if (accessor.bufferView >= 0) {
     const ViewBytes view = view_bytes(model, accessor.bufferView, name, what);
     const std::size_t stride =
         check_elements(view, accessor.byteOffset, accessor.count, element_size, name, what, accessor.bufferView);
     values.resize(accessor.count * components);
     const unsigned char* base = view.data + accessor.byteOffset;
-    for (std::size_t e = 0; e < accessor.count; ++e)
-      for (std::size_t c = 0; c < components; ++c)
-        values[e * components + c] = load_component(base + e * stride + c * size, accessor.componentType);
+    if (stride == element_size && stored_as<T>(accessor.componentType)) {
+      if (!values.empty()) std::memcpy(values.data(), base, values.size() * sizeof(T));  // tightly packed
+    } else {
+      for (std::size_t e = 0; e < accessor.count; ++e)
+        for (std::size_t c = 0; c < components; ++c)
+          values[e * components + c] = T(load_component(base + e * stride + c * size, accessor.componentType));
+    }
   } else {
     // No bufferView: all zeros (3.6.2.1), usually with a sparse substitution. Only the count
     // says how many, so it is capped by the input's size.
@@ -225,10 +241,17 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, const
                    "{}: {} elements without a bufferView are more than normalkit accepts for this input ({}: one per "
                    "byte of the file and its buffers)",
                    what, accessor.count, zero_element_limit));
-    values.assign(accessor.count * components, 0.0);
+    values.assign(accessor.count * components, T(0));
   }
   if (accessor.sparse.isSparse) apply_sparse(model, accessor, components, values, name, what);
   return values;
 }
+
+template std::vector<double> read_accessor<double>(const tinygltf::Model&, int, const std::string&, const std::string&,
+                                                   std::size_t);
+template std::vector<float> read_accessor<float>(const tinygltf::Model&, int, const std::string&, const std::string&,
+                                                 std::size_t);
+template std::vector<std::uint32_t> read_accessor<std::uint32_t>(const tinygltf::Model&, int, const std::string&,
+                                                                 const std::string&, std::size_t);
 
 }  // namespace nk::gltf

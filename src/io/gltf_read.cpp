@@ -185,8 +185,9 @@ struct Attribute {
 };
 
 struct PrimitiveGeometry {
-  std::vector<Vec3> positions;
-  std::vector<std::uint32_t> triangles;  // local vertex numbers, three per triangle
+  std::size_t vertex_count = 0;
+  std::vector<Vec3> positions;           // vertex_count of them, until assemble moves them into the Mesh
+  std::vector<std::uint32_t> triangles;  // local vertex numbers, three per triangle (likewise)
   std::vector<Attribute> attributes;
 };
 
@@ -196,14 +197,14 @@ bool is_triangle_mode(int mode) {
 
 // 3.7.2.1 "Topology types": strip triangle i is {v_i, v_(i+1+i%2), v_(i+2-i%2)}, which keeps
 // every triangle's winding; fan triangle i is {v_(i+1), v_(i+2), v_0}. Lists take the corners as
-// they are (a trailing incomplete triangle is ignored, as renderers do).
-std::vector<std::uint32_t> triangles_of(int mode, const std::vector<std::uint32_t>& corners) {
-  std::vector<std::uint32_t> triangles;
+// they are (a trailing incomplete triangle is ignored, as renderers do), without a copy.
+std::vector<std::uint32_t> triangles_of(int mode, std::vector<std::uint32_t> corners) {
   const std::size_t n = corners.size();
   if (mode == TINYGLTF_MODE_TRIANGLES) {
-    triangles.assign(corners.begin(), corners.begin() + std::ptrdiff_t(n - n % 3));
-    return triangles;
+    corners.resize(n - n % 3);
+    return corners;
   }
+  std::vector<std::uint32_t> triangles;
   if (n < 3) return triangles;
   triangles.reserve(3 * (n - 2));
   for (std::size_t i = 0; i + 2 < n; ++i) {
@@ -233,10 +234,10 @@ std::vector<Vec3> read_positions(const tinygltf::Model& model, int index, const 
   if (accessor.type != TINYGLTF_TYPE_VEC3)
     io::fail(name, fmt::format("{}: POSITION accessor {} has type {}, expected VEC3", where, index,
                                gltf::type_name(accessor.type)));
-  const std::vector<double> values = gltf::read_accessor(model, index, name, where + ": POSITION", limit);
+  const std::vector<float> values = gltf::read_accessor<float>(model, index, name, where + ": POSITION", limit);
   std::vector<Vec3> positions(values.size() / 3);
   for (std::size_t v = 0; v < positions.size(); ++v) {
-    positions[v] = {float(values[3 * v]), float(values[3 * v + 1]), float(values[3 * v + 2])};
+    positions[v] = {values[3 * v], values[3 * v + 1], values[3 * v + 2]};
     if (!std::isfinite(positions[v].x) || !std::isfinite(positions[v].y) || !std::isfinite(positions[v].z))
       io::fail(name, fmt::format("{}: POSITION of vertex {} is not finite ({}, {}, {})", where, v, positions[v].x,
                                  positions[v].y, positions[v].z));
@@ -264,13 +265,11 @@ std::vector<std::uint32_t> read_corners(const tinygltf::Model& model, const tiny
   if (accessor.type != TINYGLTF_TYPE_SCALAR)
     io::fail(name, fmt::format("{}: indices accessor {} has type {}, expected SCALAR", where, primitive.indices,
                                gltf::type_name(accessor.type)));
-  const std::vector<double> values = gltf::read_accessor(model, primitive.indices, name, where + ": indices", limit);
-  corners.resize(values.size());
-  for (std::size_t c = 0; c < values.size(); ++c) {
-    if (values[c] >= double(vertex_count))
+  corners = gltf::read_accessor<std::uint32_t>(model, primitive.indices, name, where + ": indices", limit);
+  for (std::size_t c = 0; c < corners.size(); ++c) {
+    if (corners[c] >= vertex_count)
       io::fail(name, fmt::format("{}: index {} of accessor {} is {}, but the primitive has {} vertices", where, c,
-                                 primitive.indices, values[c], vertex_count));
-    corners[c] = std::uint32_t(values[c]);
+                                 primitive.indices, corners[c], vertex_count));
   }
   return corners;
 }
@@ -290,7 +289,7 @@ Attribute read_attribute(const tinygltf::Model& model, const std::string& key, i
                                where, index, gltf::component_type_name(accessor.componentType),
                                gltf::type_name(accessor.type)));
   Attribute attribute{key, accessor.componentType, accessor.type, accessor.normalized, {}};
-  attribute.values = gltf::read_accessor(model, index, name, where + ": " + key, limit);
+  attribute.values = gltf::read_accessor<double>(model, index, name, where + ": " + key, limit);
   return attribute;
 }
 
@@ -302,7 +301,7 @@ PrimitiveGeometry read_primitive(const tinygltf::Model& model, std::size_t m, st
   if (position == primitive.attributes.end()) io::fail(name, where + " has no POSITION attribute");
   PrimitiveGeometry geometry;
   geometry.positions = read_positions(model, position->second, name, where, limit);
-  const std::size_t n = geometry.positions.size();
+  const std::size_t n = geometry.vertex_count = geometry.positions.size();
   geometry.triangles = triangles_of(primitive.mode, read_corners(model, primitive, n, name, where, limit));
   for (const auto& [key, index] : primitive.attributes)
     if (key != "POSITION") geometry.attributes.push_back(read_attribute(model, key, index, n, name, where, limit));
@@ -372,7 +371,7 @@ void append_vertex_properties(Mesh& mesh, const std::vector<PrimitiveGeometry>& 
       for (const PrimitiveGeometry& g : primitives) {
         const Attribute* a = find_attribute(g, info.key);
         const std::size_t have = a ? gltf::component_count(a->type) : 0;
-        for (std::size_t v = 0; v < g.positions.size(); ++v)
+        for (std::size_t v = 0; v < g.vertex_count; ++v)
           property.values.push_back(c < have ? a->values[v * have + c] : 0.0);
       }
       mesh.vertex_properties.push_back(std::move(property));
@@ -385,28 +384,33 @@ Mesh assemble(std::vector<PrimitiveGeometry>& primitives, const std::string& nam
   const bool normals = every_primitive_has(primitives, "NORMAL");
   const bool texcoords = every_primitive_has(primitives, "TEXCOORD_0");
   std::size_t vertices = 0;
-  for (const PrimitiveGeometry& g : primitives) vertices += g.positions.size();
+  for (const PrimitiveGeometry& g : primitives) vertices += g.vertex_count;
   if (vertices > std::numeric_limits<std::uint32_t>::max())
     io::fail(name, "more vertices than 32-bit indices can number");
   Property primitive_of_face{gltf::primitive_property, ScalarType::UInt32, false, ScalarType::UInt8, {}, {}};
   for (std::size_t k = 0; k < primitives.size(); ++k) {
     PrimitiveGeometry& g = primitives[k];
     const auto base = std::uint32_t(mesh.positions.size());
-    mesh.positions.insert(mesh.positions.end(), g.positions.begin(), g.positions.end());
-    for (const std::uint32_t local : g.triangles) mesh.indices.push_back(base + local);
     primitive_of_face.values.insert(primitive_of_face.values.end(), g.triangles.size() / 3, double(k));
+    if (k == 0) {  // moved, not copied: the first primitive, often the only one
+      mesh.positions = std::move(g.positions);
+      mesh.indices = std::move(g.triangles);
+    } else {
+      mesh.positions.insert(mesh.positions.end(), g.positions.begin(), g.positions.end());
+      for (const std::uint32_t local : g.triangles) mesh.indices.push_back(base + local);
+    }
     if (normals) {
       const std::vector<double>& n = find_attribute(g, "NORMAL")->values;
-      for (std::size_t v = 0; v < g.positions.size(); ++v)
+      for (std::size_t v = 0; v < g.vertex_count; ++v)
         mesh.normals.push_back({float(n[3 * v]), float(n[3 * v + 1]), float(n[3 * v + 2])});
     }
     if (texcoords) {
       const Attribute& t = *find_attribute(g, "TEXCOORD_0");
       const std::size_t c = gltf::component_count(t.type);
-      for (std::size_t v = 0; v < g.positions.size(); ++v)
+      for (std::size_t v = 0; v < g.vertex_count; ++v)
         mesh.texcoords.push_back({float(dequantized(t.values[c * v], t)), float(dequantized(t.values[c * v + 1], t))});
     }
-    g.triangles = {};
+    g.positions = {}, g.triangles = {};
   }
   append_vertex_properties(mesh, primitives, property_keys(primitives, normals, texcoords));
   mesh.face_properties.push_back(std::move(primitive_of_face));

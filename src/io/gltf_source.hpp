@@ -56,14 +56,18 @@ struct ViewBytes {
 };
 ViewBytes view_bytes(const tinygltf::Model& model, int view, const std::string& name, const std::string& what);
 
-// Every component of accessor `index` as double (exact for every glTF component type), element
-// after element, with sparse substitution (3.6.2.3) applied; normalized integers stay raw.
-// Checks the accessor against its bufferView and buffer before anything is read or allocated,
-// and caps the elements of accessors without a bufferView at `zero_element_limit` (their count
-// is the only thing that would drive an allocation). `what` names the accessor's role in
-// messages ("mesh 0 primitive 1: POSITION").
-std::vector<double> read_accessor(const tinygltf::Model& model, int index, const std::string& name,
-                                  const std::string& what, std::size_t zero_element_limit);
+// Every component of accessor `index` as T, element after element, with sparse substitution
+// (3.6.2.3) applied; normalized integers stay raw. T is double (exact for every glTF component
+// type), float (exact for FLOAT, which POSITION must be) or std::uint32_t (exact for the unsigned
+// types of indices): the callers check the component type first. Tightly packed FLOAT or
+// UNSIGNED_INT components read as float or std::uint32_t are copied as they are. Checks the
+// accessor against its bufferView and buffer before anything is read or allocated, and caps the
+// elements of accessors without a bufferView at `zero_element_limit` (their count is the only
+// thing that would drive an allocation). `what` names the accessor's role in messages ("mesh 0
+// primitive 1: POSITION").
+template <typename T>
+std::vector<T> read_accessor(const tinygltf::Model& model, int index, const std::string& name, const std::string& what,
+                             std::size_t zero_element_limit);
 
 }  // namespace gltf
 }  // namespace nk

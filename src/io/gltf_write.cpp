@@ -16,6 +16,7 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <unordered_map>
 
@@ -161,7 +162,7 @@ int index_type_for(std::uint32_t largest, int preferred) {
   return type;
 }
 
-int add_indices(Output& out, const std::vector<std::uint32_t>& corners, int preferred, const std::string& what) {
+int add_indices(Output& out, std::span<const std::uint32_t> corners, int preferred, const std::string& what) {
   const std::uint32_t largest = corners.empty() ? 0 : *std::max_element(corners.begin(), corners.end());
   const AccessorSpec spec{index_type_for(largest, preferred), TINYGLTF_TYPE_SCALAR, false, false,
                           TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER};
@@ -226,6 +227,20 @@ void append_fan(const Mesh& mesh, std::size_t face, std::vector<std::uint32_t>& 
     corners.insert(corners.end(), {mesh.indices[begin], mesh.indices[c], mesh.indices[c + 1]});
 }
 
+// The corners of the fans (3 per triangle) of the faces for_each_face(visit) visits, reserved at
+// their exact count first: on a 5 M-triangle mesh a growing vector would copy up to 63 MB and
+// touch half as much again.
+template <typename ForEachFace>
+std::vector<std::uint32_t> fanned_corners(const Mesh& mesh, const ForEachFace& for_each_face) {
+  const MeshView view = mesh.view();
+  std::size_t count = 0;
+  for_each_face([&](std::size_t f) { count += 3 * (view.face_size(f) - 2); });
+  std::vector<std::uint32_t> corners;
+  corners.reserve(count);
+  for_each_face([&](std::size_t f) { append_fan(mesh, f, corners); });
+  return corners;
+}
+
 // --- minimal document for meshes not read from glTF -------------------------------------------
 
 Output minimal_document(const Mesh& mesh, const std::string& name) {
@@ -242,8 +257,13 @@ Output minimal_document(const Mesh& mesh, const std::string& name) {
     primitive.attributes["NORMAL"] = add_vec3_accessor(out, mesh.normals, vertices, false, "NORMAL");
   if (!mesh.texcoords.empty())
     primitive.attributes["TEXCOORD_0"] = add_texcoord_accessor(out, mesh, vertices, "TEXCOORD_0");
-  std::vector<std::uint32_t> corners;
-  for (std::size_t f = 0; f < mesh.face_count(); ++f) append_fan(mesh, f, corners);
+  // A triangle mesh's fans are its index buffer as it is.
+  std::vector<std::uint32_t> fans;
+  if (!mesh.view().triangles_only())
+    fans = fanned_corners(mesh, [&](const auto& visit) {
+      for (std::size_t f = 0; f < mesh.face_count(); ++f) visit(f);
+    });
+  const std::span<const std::uint32_t> corners = mesh.view().triangles_only() ? mesh.indices : fans;
   if (corners.empty()) {
     primitive.mode = TINYGLTF_MODE_POINTS;  // a point cloud (3.7.2.1)
   } else {
@@ -397,15 +417,20 @@ std::vector<std::vector<std::uint32_t>> faces_by_primitive(const Mesh& mesh, con
   if (which->is_list || which->values.size() != mesh.face_count())
     fail(name, fmt::format("write_gltf: face property 'gltf_primitive' has {} values, but the mesh has {} faces",
                            which->values.size(), mesh.face_count()));
-  std::vector<std::vector<std::uint32_t>> faces(source.primitives.size());
+  // Counted first, so that each list is allocated once at its size.
+  std::vector<std::size_t> counts(source.primitives.size(), 0);
   for (std::size_t f = 0; f < which->values.size(); ++f) {
     const double k = which->values[f];
-    if (!(k >= 0 && k < double(faces.size()) && k == std::floor(k)))
+    if (!(k >= 0 && k < double(counts.size()) && k == std::floor(k)))
       fail(name,
            fmt::format("write_gltf: face {} has gltf_primitive {}, but the glTF document has {} triangle primitives", f,
-                       k, faces.size()));
-    faces[std::size_t(k)].push_back(std::uint32_t(f));
+                       k, counts.size()));
+    ++counts[std::size_t(k)];
   }
+  std::vector<std::vector<std::uint32_t>> faces(counts.size());
+  for (std::size_t k = 0; k < faces.size(); ++k) faces[k].reserve(counts[k]);
+  for (std::size_t f = 0; f < which->values.size(); ++f)
+    faces[std::size_t(which->values[f])].push_back(std::uint32_t(f));
   return faces;
 }
 
@@ -454,7 +479,7 @@ std::optional<int> rebuild_attribute(Output& out, const PrimitiveBuild& build, c
 }
 
 void rebuild_primitive(Output& out, const tinygltf::Model& source, const GltfSource::Primitive& ref,
-                       PrimitiveBuild& build, const std::vector<std::uint32_t>& corners) {
+                       PrimitiveBuild& build, std::span<const std::uint32_t> corners) {
   const tinygltf::Primitive& original = source.meshes[std::size_t(ref.mesh)].primitives[std::size_t(ref.primitive)];
   tinygltf::Primitive& primitive = out.model.meshes[std::size_t(ref.mesh)].primitives[std::size_t(ref.primitive)];
   const std::string where = fmt::format("mesh {} primitive {}", ref.mesh, ref.primitive);
@@ -490,6 +515,7 @@ void rebuild_primitive(Output& out, const tinygltf::Model& source, const GltfSou
 void rebuild_triangle_primitives(Output& out, const Mesh& mesh, const GltfSource& source) {
   const auto properties = properties_by_name(mesh, out.name);
   const auto faces = faces_by_primitive(mesh, source, out.name);
+  const MeshView view = mesh.view();
   std::vector<std::uint32_t> local(mesh.vertex_count(), none);
   for (std::size_t k = 0; k < faces.size(); ++k) {
     const GltfSource::Primitive& ref = source.primitives[k];
@@ -499,22 +525,32 @@ void rebuild_triangle_primitives(Output& out, const Mesh& mesh, const GltfSource
                "write_gltf: no face belongs to glTF primitive {} (mesh {} primitive {}); a glTF primitive needs at "
                "least one triangle",
                k, ref.mesh, ref.primitive));
-    std::vector<std::uint32_t> corners;
-    for (const std::uint32_t f : faces[k]) append_fan(mesh, f, corners);
     // The primitive's vertices, ascending: marked, then collected over the range the corners
     // span (a primitive's vertices are a compact block of the mesh's, so this is linear where
     // sorting the corners was a second of a 5 M-triangle GLB write).
     PrimitiveBuild build{mesh, properties, {}};
     std::uint32_t lowest = std::numeric_limits<std::uint32_t>::max(), highest = 0;
-    for (const std::uint32_t v : corners) {
-      local[v] = 0;
-      lowest = std::min(lowest, v), highest = std::max(highest, v);
-    }
+    for (const std::uint32_t f : faces[k])
+      for (std::size_t c = view.face_begin(f); c < view.face_end(f); ++c) {
+        const std::uint32_t v = mesh.indices[c];
+        local[v] = 0;
+        lowest = std::min(lowest, v), highest = std::max(highest, v);
+      }
+    build.vertices.reserve(std::size_t(highest - lowest) + 1);  // faces[k] is not empty
     for (std::size_t v = lowest; v <= highest; ++v)
       if (local[v] == 0) build.vertices.push_back(std::uint32_t(v));
-    for (std::size_t i = 0; i < build.vertices.size(); ++i) local[build.vertices[i]] = std::uint32_t(i);
-    for (std::uint32_t& corner : corners) corner = local[corner];
-    rebuild_primitive(out, source.model, ref, build, corners);
+    // A triangle primitive holding every face and every vertex (a document of one primitive)
+    // has the mesh's index buffer as its corners: no copy of it.
+    if (view.triangles_only() && faces[k].size() == mesh.face_count() && build.vertices.size() == mesh.vertex_count()) {
+      rebuild_primitive(out, source.model, ref, build, mesh.indices);
+    } else {
+      for (std::size_t i = 0; i < build.vertices.size(); ++i) local[build.vertices[i]] = std::uint32_t(i);
+      std::vector<std::uint32_t> corners = fanned_corners(mesh, [&](const auto& visit) {
+        for (const std::uint32_t f : faces[k]) visit(f);
+      });
+      for (std::uint32_t& corner : corners) corner = local[corner];
+      rebuild_primitive(out, source.model, ref, build, corners);
+    }
     for (const std::uint32_t v : build.vertices) local[v] = none;
   }
 }

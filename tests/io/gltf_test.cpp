@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <initializer_list>
@@ -20,7 +21,9 @@
 
 #include "normalkit/corners.hpp"
 #include "normalkit/error.hpp"
+#include "normalkit/generate.hpp"
 #include "normalkit/io.hpp"
+#include "normalkit/normals.hpp"
 #include "normalkit/split.hpp"
 #include "test_support.hpp"
 
@@ -697,6 +700,34 @@ TEST(GltfWrite, ObjToGlbGivesTheSameGeometry) {
       glb.json["accessors"][std::size_t(glb.json["meshes"][0]["primitives"][0]["indices"].integer())]["componentType"]
           .integer(),
       5123);
+}
+
+TEST(GltfRoundTrip, UnsignedIntIndicesAndOnePrimitiveBitForBit) {
+  // 163,842 vertices: the indices need UNSIGNED_INT, tightly packed like the FLOAT positions and
+  // normals, which is the accessor reader's copying path; read back, the document's one
+  // primitive holds every face and vertex, which the writer writes from the mesh's own index
+  // buffer. Both writes and both reads give the same arrays.
+  Mesh sphere = icosphere(7);
+  sphere.normals = vertex_normals(sphere.view());
+  const std::filesystem::path dir = test::temp_dir("gltf-u32");
+  write_mesh(dir / "first.glb", sphere);
+  const Mesh first = read_mesh(dir / "first.glb");
+  EXPECT_EQ(first.positions, sphere.positions);
+  EXPECT_EQ(first.indices, sphere.indices);
+  EXPECT_EQ(first.normals, sphere.normals);
+  write_mesh(dir / "second.glb", first);
+  const std::string bytes = file_bytes(dir / "second.glb");
+  expect_valid_glb(bytes);
+  const Glb glb = split_glb(bytes);
+  const Json& primitive = glb.json["meshes"][0]["primitives"][0];
+  const int indices = primitive["indices"].integer();
+  EXPECT_EQ(glb.json["accessors"][std::size_t(indices)]["componentType"].integer(), 5125);
+  const std::vector<double> written = accessor_values(glb, indices);
+  ASSERT_EQ(written.size(), sphere.indices.size());
+  for (std::size_t c = 0; c < written.size(); ++c) ASSERT_EQ(written[c], double(sphere.indices[c])) << "corner " << c;
+  const Mesh second = read_mesh(dir / "second.glb");
+  expect_same_geometry(second, first);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(GltfWrite, PointCloudIsAPointsPrimitive) {

@@ -132,6 +132,11 @@ TEST_F(ReorderFacesCli, AnUnknownTargetIsAUsageError) {
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_THAT(run.out, HasSubstr("--reorder-faces: gpus not in {cpu,gpu}"));
   EXPECT_FALSE(std::filesystem::exists(path("out.ply")));
+  // The value goes after '=': given apart, it is a stray argument.
+  const CliRun apart = normals("in.ply", "out.ply", "--reorder-faces gpu");
+  EXPECT_EQ(apart.exit_code, 1);
+  EXPECT_THAT(apart.out, HasSubstr("not expected: gpu"));
+  EXPECT_FALSE(std::filesystem::exists(path("out.ply")));
 }
 
 TEST_F(ReorderFacesCli, MaterialsSwitchAsOftenAsInTheInput) {

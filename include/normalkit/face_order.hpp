@@ -45,8 +45,9 @@ std::vector<std::uint32_t> vertex_cache_face_order(const MeshView& mesh, FaceOrd
 // The same for a whole Mesh, reordering within each run of consecutive faces that share their
 // material, group, smoothing group and glTF primitive (face_materials, face_groups,
 // face_smoothing_groups, face property "gltf_primitive"), so that an OBJ or glTF written after
-// it switches material, group and primitive as often as the input did. Also checks that each of
-// those per-face arrays is empty or has one entry per face (nk::Error naming it).
+// it switches material, group and primitive as often as the input did; the runs are ordered in
+// parallel, with the same result on any thread count. Also checks that each of those per-face
+// arrays is empty or has one entry per face (nk::Error naming it).
 std::vector<std::uint32_t> vertex_cache_face_order(const Mesh& mesh, FaceOrderFor target = FaceOrderFor::CpuPasses);
 
 // Renumbering faces: face n of the result is face new_to_old[n] of `mesh`, which must be a

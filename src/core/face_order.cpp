@@ -21,6 +21,9 @@
 #include <string>
 
 #include <meshoptimizer.h>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 
 #include "normalkit/error.hpp"
 #include "normalkit/huge_pages.hpp"
@@ -100,13 +103,14 @@ std::size_t run_triangles(const MeshView& mesh, std::size_t begin, std::size_t e
   return s.touched.size();
 }
 
-// The faces [begin, end) of mesh in FIFO vertex-cache order, appended to order. A polygon goes
-// in as the fan (c0, ci, ci+1) and takes the place of the first of its triangles in the output.
-// A triangle mesh ordered whole goes in as it is, without a run-local copy.
+// The faces [begin, end) of mesh in FIFO vertex-cache order, into order[begin, end). A polygon
+// goes in as the fan (c0, ci, ci+1) and takes the place of the first of its triangles in the
+// output. A triangle mesh ordered whole goes in as it is, without a run-local copy.
 void order_run(const MeshView& mesh, std::size_t begin, std::size_t end, unsigned cache, RunScratch& s,
-               std::vector<std::uint32_t>& order) {
+               std::uint32_t* order) {
+  std::uint32_t* next = order + begin;
   if (end - begin < 3) {  // nothing to reorder
-    for (std::size_t f = begin; f < end; ++f) order.push_back(std::uint32_t(f));
+    for (std::size_t f = begin; f < end; ++f) *next++ = std::uint32_t(f);
     return;
   }
   const bool as_is = mesh.triangles_only() && begin == 0 && end == mesh.face_count();
@@ -143,18 +147,25 @@ void order_run(const MeshView& mesh, std::size_t begin, std::size_t end, unsigne
       throw Error("vertex_cache_face_order: internal error: a reordered triangle is none of the input's");
     entry->second = none;
     const std::uint32_t face = face_of(entry->triangle);
-    if (!s.placed[face]) s.placed[face] = 1, order.push_back(std::uint32_t(begin + face));
+    if (!s.placed[face]) s.placed[face] = 1, *next++ = std::uint32_t(begin + face);
   }
 }
 
-// Ordering each run of faces [run_starts[i], run_starts[i + 1]) for target.
+// Ordering each run of faces [run_starts[i], run_starts[i + 1]) for target. The runs are
+// independent and each fills its own part of the order, so they are ordered in parallel
+// (meshoptimizer's call is sequential within a run), with the same result on any thread count;
+// each worker keeps one RunScratch for all its runs.
 std::vector<std::uint32_t> order_runs(const MeshView& mesh, std::span<const std::size_t> run_starts,
                                       FaceOrderFor target) {
-  RunScratch scratch;
-  std::vector<std::uint32_t> order;
-  order.reserve(mesh.face_count());
-  for (std::size_t r = 0; r + 1 < run_starts.size(); ++r)
-    order_run(mesh, run_starts[r], run_starts[r + 1], cache_size(target), scratch, order);
+  std::vector<std::uint32_t> order(mesh.face_count());
+  const std::size_t runs = run_starts.size() - 1;
+  const unsigned cache = cache_size(target);
+  tbb::enumerable_thread_specific<RunScratch> scratch;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, runs), [&](const tbb::blocked_range<std::size_t>& range) {
+    RunScratch& s = scratch.local();
+    for (std::size_t r = range.begin(); r < range.end(); ++r)
+      order_run(mesh, run_starts[r], run_starts[r + 1], cache, s, order.data());
+  });
   return order;
 }
 

@@ -11,6 +11,8 @@
 #include <set>
 #include <vector>
 
+#include <tbb/global_control.h>
+
 #include "normalkit/face_order.hpp"
 #include "normalkit/generate.hpp"
 #include "normalkit/io.hpp"
@@ -257,6 +259,35 @@ TEST(VertexCacheFaceOrder, FacesStayInTheirRunOfMaterialGroupSmoothingGroupAndPr
   // The MeshView overload sees no runs.
   const std::vector<std::uint32_t> whole = vertex_cache_face_order(m.view());
   EXPECT_FALSE(std::equal(whole.begin(), whole.begin() + 1000, order.begin()));
+}
+
+TEST(VertexCacheFaceOrder, ManyRunsGiveTheSameOrderOnAnyThreadCount) {
+  // 21 runs (the material changes every 1000 faces), ordered in parallel (face_order.cpp): on
+  // one thread and on four the order is the same, and every run keeps its faces. The sphere's
+  // own order makes each run a patch; its faces are shuffled within the run.
+  const Mesh sphere = icosphere(5);
+  std::vector<std::uint32_t> within_runs(sphere.face_count());
+  std::iota(within_runs.begin(), within_runs.end(), 0u);
+  std::mt19937_64 random(13);
+  for (std::size_t start = 0; start < within_runs.size(); start += 1000)
+    std::shuffle(within_runs.begin() + std::ptrdiff_t(start),
+                 within_runs.begin() + std::ptrdiff_t(std::min(start + 1000, within_runs.size())), random);
+  Mesh m = renumber_faces(sphere, within_runs);
+  m.face_materials.resize(m.face_count());
+  for (std::size_t f = 0; f < m.face_count(); ++f) m.face_materials[f] = std::int32_t(f / 1000 % 2);
+  std::vector<std::uint32_t> one, four;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = vertex_cache_face_order(m, FaceOrderFor::Gpu);
+  }
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 4);
+    four = vertex_cache_face_order(m, FaceOrderFor::Gpu);
+  }
+  EXPECT_EQ(one, four);
+  ASSERT_TRUE(is_permutation_of_faces(four, m.face_count()));
+  for (std::size_t n = 0; n < four.size(); ++n) ASSERT_EQ(four[n] / 1000, n / 1000) << "face " << n;
+  EXPECT_LT(fifo_misses_per_triangle(renumber_faces(m, four).view()), 0.5 * fifo_misses_per_triangle(m.view()));
 }
 
 TEST(VertexCacheFaceOrder, RejectsInvalidMeshesAndMisfitFaceData) {

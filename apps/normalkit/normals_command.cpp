@@ -29,6 +29,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <sys/resource.h>
 #include <tbb/global_control.h>
 
 #include "commands.hpp"
@@ -302,6 +303,11 @@ void print_stats(const Mesh& mesh, const NormalsArguments& arguments, const Norm
     std::fprintf(stderr, "conflict edges      %zu\n", s.orientation->conflict_edges.size());
   }
   for (const auto& [name, seconds] : timings.phases) std::fprintf(stderr, "time %-14s %.3f s\n", name.c_str(), seconds);
+  // The process's peak resident memory so far, i.e. of the whole run (the output is written):
+  // what /usr/bin/time -v reports as its maximum resident set size. Linux gives it in KiB.
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) == 0)
+    std::fprintf(stderr, "peak memory         %.1f MiB\n", double(usage.ru_maxrss) / 1024.0);
 }
 
 void run_normals(const NormalsArguments& arguments) {

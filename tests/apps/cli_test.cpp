@@ -184,6 +184,31 @@ TEST_F(Cli, InfoCountsNonManifoldAndFlippedEdges) {
   EXPECT_THAT(run.out, HasSubstr("connected components 2"));
 }
 
+// The "peak memory  N MiB" line of --stats, as a number; -1 without one.
+double stats_peak_mib(const std::string& out) {
+  const std::size_t at = out.find("peak memory");
+  if (at == std::string::npos) return -1;
+  return std::stod(out.substr(at + std::string("peak memory").size()));
+}
+
+TEST_F(Cli, StatsReportThePeakMemoryOfTheRun) {
+  // The peak holds at least the mesh with its normals: for the 1.3 M-triangle sphere 7.9 MB of
+  // positions, 15.7 MB of indices and 7.9 MB of normals (30 MiB); a sphere 64 times smaller
+  // needs less.
+  nk::write_mesh(path("small.ply"), nk::icosphere(5));
+  nk::write_mesh(path("large.ply"), nk::icosphere(8));
+  const CliRun small = normals("small.ply", "small-out.ply", "--stats");
+  const CliRun large = normals("large.ply", "large-out.ply", "--stats");
+  ASSERT_EQ(small.exit_code, 0) << small.out;
+  ASSERT_EQ(large.exit_code, 0) << large.out;
+  EXPECT_THAT(large.out, ::testing::ContainsRegex("peak memory +[0-9]+\\.[0-9] MiB"));
+  const double small_mib = stats_peak_mib(small.out), large_mib = stats_peak_mib(large.out);
+  EXPECT_GT(small_mib, 0);
+  EXPECT_GT(large_mib, 30);
+  EXPECT_LT(large_mib, 1024);
+  EXPECT_LT(small_mib, large_mib);
+}
+
 TEST_F(Cli, DemoInputRunsWhenFetched) {
   const std::filesystem::path bunny = std::filesystem::path(NK_SOURCE_DIR) / "build/data/bunny.off";
   if (!std::filesystem::exists(bunny)) GTEST_SKIP() << "demo input not fetched: " << bunny << " (scripts/setup.sh)";

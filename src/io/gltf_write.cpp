@@ -258,12 +258,13 @@ Output minimal_document(const Mesh& mesh, const std::string& name) {
   if (!mesh.texcoords.empty())
     primitive.attributes["TEXCOORD_0"] = add_texcoord_accessor(out, mesh, vertices, "TEXCOORD_0");
   // A triangle mesh's fans are its index buffer as it is.
+  const bool triangles = mesh.view().triangles_only();
   std::vector<std::uint32_t> fans;
-  if (!mesh.view().triangles_only())
+  if (!triangles)
     fans = fanned_corners(mesh, [&](const auto& visit) {
       for (std::size_t f = 0; f < mesh.face_count(); ++f) visit(f);
     });
-  const std::span<const std::uint32_t> corners = mesh.view().triangles_only() ? mesh.indices : fans;
+  const std::span<const std::uint32_t> corners = triangles ? mesh.indices : fans;
   if (corners.empty()) {
     primitive.mode = TINYGLTF_MODE_POINTS;  // a point cloud (3.7.2.1)
   } else {

@@ -21,24 +21,35 @@
 
 namespace nk::detail {
 
+// A stretch of consecutive faces of one shared block that all have a corner in a range: when
+// `whole`, every corner of each is in the range (so none needs a test), else some are not.
+struct FaceSpan {
+  std::uint32_t begin, end;
+  bool whole;
+};
+
 // Per range r of a partition into `ranges()` ranges: the faces, ascending, of the blocks that
-// meet the range without lying inside it (block_inside) that have a corner in the range.
+// meet the range without lying inside it (block_inside) that have a corner in the range, as
+// spans. On the 5.2 M sphere with 8 ranges, 96% of the 1.6 M faces listed lie in their range
+// whole, in stretches of 73 faces on average: as spans they are summed by the loop of the
+// blocks inside a range, with no test and no per-face list entry.
 struct RangeFaces {
   VertexPartition partition;           // the partition listed for
-  std::vector<std::uint32_t> offsets;  // ranges() + 1 offsets into faces; empty: nothing listed
-  std::vector<std::uint32_t, FillLaterAllocator<std::uint32_t>> faces;
+  std::vector<std::uint32_t> offsets;  // ranges() + 1 offsets into spans; empty: nothing listed
+  std::vector<FaceSpan, FillLaterAllocator<FaceSpan>> spans;
 
   std::size_t ranges() const { return offsets.empty() ? 0 : offsets.size() - 1; }
-  std::span<const std::uint32_t> of(std::size_t r) const {
-    return std::span<const std::uint32_t>(faces).subspan(offsets[r], offsets[r + 1] - offsets[r]);
+  std::span<const FaceSpan> of(std::size_t r) const {
+    return std::span<const FaceSpan>(spans).subspan(offsets[r], offsets[r + 1] - offsets[r]);
   }
 };
 
 // The listing for `partition`, of a valid triangle mesh with its block bounds; empty when the
-// partition has one range, or when the lists would hold more than max_faces entries (4 bytes
-// each; a face is listed once per range it reaches into beyond its block's, at most 3 times).
+// partition has one range, or when the lists would hold more than max_spans spans (12 bytes
+// each; at most one per listed face, and a face is listed once per range it reaches into
+// beyond its block's, at most 3 times).
 RangeFaces list_range_faces(const MeshView& mesh, const BlockBounds& bounds, const VertexPartition& partition,
-                            std::size_t max_faces);
+                            std::size_t max_spans);
 
 // What a Topology keeps of them (Topology::range_faces): listed once, on the first call.
 struct RangeFacesCache {

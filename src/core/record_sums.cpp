@@ -38,21 +38,10 @@ struct RangeTarget {
 
 // How the corners of a face add into the range's records. Inside: every corner is the range's, so
 // none is tested (the common case's loop has no test at all: 6-8% of the call). Tested: a corner
-// adds when the range owns it. Sunk: every corner adds, without a branch, into its record when
-// the range owns it and else into a sink (Sinks) -- for the area terms of the listed faces of
-// shared blocks (range_faces.hpp), whose corners in the range follow no pattern a branch
-// predictor learns. Measured on the 5.2M sphere, two threads: the lists with Sunk area corners
-// made a reused Topology's call 5-8% faster; Sunk corners in rescanned blocks made the call from
-// scratch 2-4% slower, and in the batched weightings' groups gained nothing, so those are Tested.
-enum class Corners { Inside, Tested, Sunk };
-
-// The sinks of Corners::Sunk: eight sets of three taken in turn, so that their read-modify-writes
-// form no long chain. Nothing reads them.
-struct Sinks {
-  Lanes slot[3 * 8];
-  std::size_t turn = 0;
-  Lanes* next() { return slot + 3 * (turn++ & 7); }
-};
+// adds when the range owns it. (A third way, every corner adding into its record or else into a
+// sink, chosen by a mask, made a reused Topology's call 12% slower: the branches of Tested are
+// predicted well, since most faces reaching into a range lie in it whole or not at all.)
+enum class Corners { Inside, Tested };
 
 // ---- Area weighting: the face vector itself, computed in the lanes --------------------------
 
@@ -81,9 +70,10 @@ inline bool any_positive_xyz(Lanes squares) {
 #endif
 }
 
-// The area terms of the faces walk(visit) visits (visit(v), v a face's three indices, for faces
-// with a corner in the range, in face order) added into the range's records; squares_max keeps
-// the largest squared component of any term, lane by lane; C: how corners add (Corners).
+// The area terms of the faces walk(inside, other) visits (for faces with a corner in the range,
+// in face order: inside(v) for those known to lie in it whole, other(v) for the rest, v a
+// face's three indices) added into the range's records; squares_max keeps the largest squared
+// component of any term, lane by lane; C: how the corners of `other` faces add (Corners).
 // Guarded: a face may use the last vertex, whose position cannot be read with 16 bytes.
 template <bool Guarded, Corners C, typename Walk>
 void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const RangeTarget& target, Lanes& squares_max,
@@ -97,8 +87,7 @@ void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const R
   const Lanes one_term{0, 0, 0, 1};
   Lanes largest = squares_max;  // a local copy stays in registers: stores to records cannot alias it
   const RangeTarget t = target;
-  Sinks sinks;
-  walk([&](const std::uint32_t* v) {
+  const auto add = [&]<Corners K>(const std::uint32_t* v) {
     const Lanes p0 = position(v[0]);
     const Lanes normal = cross_lanes((position(v[1]) - p0) * scale, (position(v[2]) - p0) * scale);
     const Lanes squares = normal * normal;
@@ -108,30 +97,38 @@ void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const R
     }
     largest = squares > largest ? squares : largest;
     const Lanes term = __builtin_shufflevector(normal, one_term, 0, 1, 2, 7);
-    if constexpr (C == Corners::Sunk) {
-      Lanes* const sink = sinks.next();
-      for (int k = 0; k < 3; ++k) *(t.owns(v[k]) ? t.records + (v[k] - t.first) : sink + k) += term;
-    } else {
-      for (int k = 0; k < 3; ++k)
-        if (C == Corners::Inside || t.owns(v[k])) t.records[v[k] - t.first] += term;
-    }
-  });
+    for (int k = 0; k < 3; ++k)
+      if (K == Corners::Inside || t.owns(v[k])) t.records[v[k] - t.first] += term;
+  };
+  walk([&](const std::uint32_t* v) { add.template operator()<Corners::Inside>(v); },
+       [&](const std::uint32_t* v) { add.template operator()<C>(v); });
   squares_max = largest;
 }
 
-// The faces of [face_begin, face_end) with a corner in the range (all of them when Inside), 16
-// at a time through for_touching_faces.
+// The faces of [face_begin, face_end) with a corner in the range: when Inside, all of them;
+// else 16 at a time through for_touching_groups.
 template <bool Inside>
 auto block_walk(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, const RangeTarget& t) {
-  return [&mesh, face_begin, face_end, t](const auto& visit) {
-    for_touching_faces(mesh.indices.data(), face_begin, face_end, Inside, t.first, t.end, visit);
+  return [&mesh, face_begin, face_end, t](const auto& inside, const auto& other) {
+    const std::uint32_t* indices = mesh.indices.data();
+    if constexpr (Inside)
+      for_touching_faces(indices, face_begin, face_end, true, t.first, t.end, inside);
+    else
+      for_touching_groups(indices, face_begin, face_end, t.first, t.end, inside, other);
   };
 }
 
-// The listed faces (a Topology's RangeFaces), each of which has a corner in the range.
-inline auto listed_walk(const MeshView& mesh, std::span<const std::uint32_t> faces) {
-  return [&mesh, faces](const auto& visit) {
-    for (const std::uint32_t f : faces) visit(mesh.indices.data() + 3 * std::size_t(f));
+// The listed faces (a Topology's RangeFaces), each of which has a corner in the range: those of
+// whole spans need no test.
+inline auto listed_walk(const MeshView& mesh, std::span<const FaceSpan> spans) {
+  return [&mesh, spans](const auto& inside, const auto& other) {
+    const std::uint32_t* indices = mesh.indices.data();
+    for (const FaceSpan& span : spans) {
+      if (span.whole)
+        for (std::size_t f = span.begin; f < span.end; ++f) inside(indices + 3 * f);
+      else
+        for (std::size_t f = span.begin; f < span.end; ++f) other(indices + 3 * f);
+    }
   };
 }
 
@@ -190,20 +187,28 @@ void add_batched_block(const MeshView& mesh, std::size_t face_begin, std::size_t
   }
 }
 
-// The listed faces, 64 at a time, their indices gathered into one group.
+// The listed faces, their indices gathered 64 at a time into one group, every corner tested:
+// untested groups of the whole spans' faces gained nothing measurable, and the second caller of
+// add_batched_group<W, true> made GCC stop inlining it into the blocks' loop (3% slower).
 template <Weighting W>
-void add_batched_listed(const MeshView& mesh, std::span<const std::uint32_t> faces, bool guarded, float scale,
+void add_batched_listed(const MeshView& mesh, std::span<const FaceSpan> spans, bool guarded, float scale,
                         const RangeTarget& target, TriangleBatch& batch, float& largest_term, std::size_t& degenerate) {
   const std::uint32_t* indices = mesh.indices.data();
   const RangeTarget t = target;
   std::uint32_t corners[3 * TriangleBatch::capacity];
-  for (std::size_t i0 = 0; i0 < faces.size(); i0 += TriangleBatch::capacity) {
-    const std::size_t count = std::min(TriangleBatch::capacity, faces.size() - i0);
-    for (std::size_t i = 0; i < count; ++i)
-      std::memcpy(corners + 3 * i, indices + 3 * std::size_t(faces[i0 + i]), 3 * sizeof(std::uint32_t));
-    add_batched_group<W, false>(mesh.positions.data(), corners, count, guarded, scale, t, batch, largest_term,
-                                degenerate);
+  std::size_t count = 0;
+  const auto add_gathered = [&] {
+    add_batched_group<W, false>(mesh.positions.data(), corners, std::min(count, TriangleBatch::capacity), guarded,
+                                scale, t, batch, largest_term, degenerate);
+    count = 0;
+  };
+  for (const FaceSpan& span : spans) {
+    for (std::size_t f = span.begin; f < span.end; ++f) {
+      std::memcpy(corners + 3 * count, indices + 3 * f, 3 * sizeof(std::uint32_t));
+      if (++count == TriangleBatch::capacity) add_gathered();
+    }
   }
+  if (count != 0) add_gathered();
 }
 
 // ---- One vertex range -----------------------------------------------------------------------
@@ -273,7 +278,7 @@ BoundCounts finish_range(const RangeTarget& target, float limit, Vec3* out, std:
 // listed: the range's RangeFaces list, or null (then shared blocks are rescanned).
 template <Weighting W>
 RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float scale, const RangeTarget& target,
-                      const std::span<const std::uint32_t>* listed, Vec3* out, std::uint8_t* undecided) {
+                      const std::span<const FaceSpan>* listed, Vec3* out, std::uint8_t* undecided) {
   RangeResult result;
   std::fill(target.records, target.records + (target.end - target.first), Lanes{});
   const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
@@ -282,25 +287,26 @@ RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float sca
   Lanes squares_max{};
   float largest = 0;
   TriangleBatch batch;
-  const std::uint32_t* next_listed = listed ? listed->data() : nullptr;
+  const FaceSpan* next_listed = listed ? listed->data() : nullptr;
   for (std::size_t b = 0; b < bounds.block_count(); ++b) {
     if (!block_touches(bounds, b, target.first, target.end)) continue;
     const std::size_t face_begin = b * faces_per_block, face_end = std::min(faces, face_begin + faces_per_block);
     const bool inside = owns_all || block_inside(bounds, b, target.first, target.end);
     const bool guarded = bounds.max_vertex[b] == last;
     if (!inside && listed) {  // the block's listed faces: those with a corner in the range
-      const std::uint32_t* const stop =
-          std::lower_bound(next_listed, listed->data() + listed->size(), std::uint32_t(face_end));
-      const std::span<const std::uint32_t> block_faces(next_listed, stop);
+      const FaceSpan* const stop =
+          std::partition_point(next_listed, listed->data() + listed->size(),
+                               [face_end](const FaceSpan& span) { return span.begin < face_end; });
+      const std::span<const FaceSpan> block_faces(next_listed, stop);
       next_listed = stop;
       if constexpr (W != Weighting::Area)
         add_batched_listed<W>(mesh, block_faces, guarded, scale, target, batch, largest, result.degenerate);
       else if (guarded)
-        add_area_terms<true, Corners::Sunk>(mesh, listed_walk(mesh, block_faces), scale, target, squares_max,
-                                            result.degenerate);
+        add_area_terms<true, Corners::Tested>(mesh, listed_walk(mesh, block_faces), scale, target, squares_max,
+                                              result.degenerate);
       else
-        add_area_terms<false, Corners::Sunk>(mesh, listed_walk(mesh, block_faces), scale, target, squares_max,
-                                             result.degenerate);
+        add_area_terms<false, Corners::Tested>(mesh, listed_walk(mesh, block_faces), scale, target, squares_max,
+                                               result.degenerate);
       continue;
     }
     if constexpr (W != Weighting::Area) {
@@ -338,8 +344,8 @@ BoundedSums record_sums_by_bound(const MeshView& mesh, const BlockBounds& bounds
     if (first == end) return;
     const LargeBuffer<Lanes> records = make_large_buffer<Lanes>(end - first);
     const RangeTarget target{records.get(), first, end};
-    const std::span<const std::uint32_t> faces = listed ? listed->of(range) : std::span<const std::uint32_t>();
-    const std::span<const std::uint32_t>* range_faces = listed ? &faces : nullptr;
+    const std::span<const FaceSpan> faces = listed ? listed->of(range) : std::span<const FaceSpan>();
+    const std::span<const FaceSpan>* range_faces = listed ? &faces : nullptr;
     const RangeResult r = dispatch(weighting, [&]<Weighting W>() {
       return sum_range<W>(mesh, bounds, scale, target, range_faces, out.data(), undecided);
     });

@@ -142,9 +142,9 @@ const detail::RangeFaces* Topology::range_faces() const {
       const MeshView summed{{}, renumbered ? std::span<const std::uint32_t>(first_use_indices_) : indices(), {}};
       const detail::BlockBounds bounds = renumbered ? detail::block_bounds(first_use_block_min_, first_use_block_max_)
                                                     : detail::block_bounds(block_min_, block_max_);
-      // Capped at one entry (4 bytes) per face, a third of what the index copy takes.
+      // Capped at one span (12 bytes) per three faces, a third of what the index copy takes.
       range_faces_->listed = detail::list_range_faces(
-          summed, bounds, detail::vertex_partition(vertex_count_, face_count(), bounds), face_count());
+          summed, bounds, detail::vertex_partition(vertex_count_, face_count(), bounds), face_count() / 3);
     });
   });
   return range_faces_->listed.ranges() > 0 ? &range_faces_->listed : nullptr;

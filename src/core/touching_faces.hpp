@@ -27,6 +27,17 @@ inline bool group_touches(const std::uint32_t* indices, std::size_t g, std::size
   return any != 0;
 }
 
+// How many corners of faces [g, g_end) lie in [first, end): none, some or all of them (the
+// same vectorised compare as group_touches).
+enum class GroupReach { none, some, all };
+inline GroupReach group_reach(const std::uint32_t* indices, std::size_t g, std::size_t g_end, std::uint32_t first,
+                              std::uint32_t end) {
+  const std::uint32_t span = end - first;
+  std::uint32_t in = 0;
+  for (std::size_t c = 3 * g; c < 3 * g_end; ++c) in += std::uint32_t(indices[c] - first < span);
+  return in == 0 ? GroupReach::none : in == 3 * (g_end - g) ? GroupReach::all : GroupReach::some;
+}
+
 // Calls visit(v), v the face's three indices, for each face of [face_begin, face_end) with a
 // corner in [first, end) (every face when `inside`), in face order: 16 faces at a time through
 // group_touches, then face by face.
@@ -40,6 +51,28 @@ inline void for_touching_faces(const std::uint32_t* indices, std::size_t face_be
     for (std::size_t f = g; f < g_end; ++f) {
       const std::uint32_t* v = indices + 3 * f;
       if (inside || touches(v, first, end)) visit(v);
+    }
+  }
+}
+
+// for_touching_faces for a block that is not inside the range, telling each face's visit
+// whether its whole group of 16 lies in the range: inside(v) for the faces of such groups (no
+// corner needs a test), tested(v) for the other faces with a corner in the range.
+template <typename Inside, typename Tested>
+inline void for_touching_groups(const std::uint32_t* indices, std::size_t face_begin, std::size_t face_end,
+                                std::uint32_t first, std::uint32_t end, const Inside& inside, const Tested& tested) {
+  constexpr std::size_t group = 16;
+  for (std::size_t g = face_begin; g < face_end; g += group) {
+    const std::size_t g_end = std::min(face_end, g + group);
+    const GroupReach reach = group_reach(indices, g, g_end, first, end);
+    if (reach == GroupReach::none) continue;
+    if (reach == GroupReach::all) {
+      for (std::size_t f = g; f < g_end; ++f) inside(indices + 3 * f);
+      continue;
+    }
+    for (std::size_t f = g; f < g_end; ++f) {
+      const std::uint32_t* v = indices + 3 * f;
+      if (touches(v, first, end)) tested(v);
     }
   }
 }

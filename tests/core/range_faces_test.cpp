@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 
 #include <cstring>
+#include <tuple>
 #include <vector>
 
 #include "../../src/core/mesh_scan.hpp"
@@ -21,7 +22,6 @@ namespace {
 using nk::detail::BlockBounds;
 using nk::detail::RangeFaces;
 using nk::detail::VertexPartition;
-using U = std::vector<std::uint32_t>;
 
 constexpr std::size_t block = nk::detail::faces_per_block;
 
@@ -33,19 +33,39 @@ auto on_threads(int threads, const F& f) {
   return tbb::task_arena(threads).execute(f);
 }
 
+// A span as (begin, end, whole), to compare.
+using Span = std::tuple<std::uint32_t, std::uint32_t, bool>;
+using Spans = std::vector<Span>;
+
+Spans as_tuples(std::span<const nk::detail::FaceSpan> spans) {
+  Spans out;
+  for (const nk::detail::FaceSpan& s : spans) out.emplace_back(s.begin, std::uint32_t(s.end), bool(s.whole));
+  return out;
+}
+
 // Per range, the listing by its definition: every face, in order, whose block meets the range
-// without lying inside it and which has a corner in the range.
-std::vector<U> listing_by_definition(const nk::MeshView& mesh, const BlockBounds& bounds, const VertexPartition& p) {
-  std::vector<U> lists(p.ranges);
+// without lying inside it and which has a corner in the range, in spans of consecutive faces of
+// one block that all have every corner in the range (whole) or all not.
+std::vector<Spans> listing_by_definition(const nk::MeshView& mesh, const BlockBounds& bounds,
+                                         const VertexPartition& p) {
+  std::vector<Spans> lists(p.ranges);
   for (std::size_t r = 0; r < p.ranges; ++r) {
     const std::uint32_t first = p.first(r), end = p.end(r);
     for (std::size_t f = 0; f < mesh.face_count(); ++f) {
       const std::size_t b = f / block;
       const bool shared = bounds.max_vertex[b] >= first && bounds.min_vertex[b] < end &&
                           !(bounds.min_vertex[b] >= first && bounds.max_vertex[b] < end);
-      bool touches = false;
-      for (int k = 0; k < 3; ++k) touches |= mesh.indices[3 * f + k] >= first && mesh.indices[3 * f + k] < end;
-      if (shared && touches) lists[r].push_back(std::uint32_t(f));
+      int in = 0;
+      for (int k = 0; k < 3; ++k) in += mesh.indices[3 * f + k] >= first && mesh.indices[3 * f + k] < end;
+      if (!shared || in == 0) continue;
+      Spans& list = lists[r];
+      const bool whole = in == 3;
+      const bool extends =
+          !list.empty() && std::get<1>(list.back()) == f && f % block != 0 && std::get<2>(list.back()) == whole;
+      if (extends)
+        ++std::get<1>(list.back());
+      else
+        list.emplace_back(std::uint32_t(f), std::uint32_t(f + 1), whole);
     }
   }
   return lists;
@@ -58,14 +78,18 @@ TEST(RangeFaces, ListsExactlyTheFacesOfSharedBlocksThatReachIntoEachRange) {
   const VertexPartition partition{mesh.vertex_count(), 8};
   const RangeFaces listed = nk::detail::list_range_faces(mesh, bounds, partition, mesh.face_count());
   ASSERT_EQ(listed.ranges(), 8u);
-  const std::vector<U> expected = listing_by_definition(mesh, bounds, partition);
-  std::size_t total = 0;
+  const std::vector<Spans> expected = listing_by_definition(mesh, bounds, partition);
+  std::size_t faces = 0, whole_faces = 0, spans = 0;
   for (std::size_t r = 0; r < 8; ++r) {
-    EXPECT_EQ(U(listed.of(r).begin(), listed.of(r).end()), expected[r]) << "range " << r;
-    total += expected[r].size();
+    EXPECT_EQ(as_tuples(listed.of(r)), expected[r]) << "range " << r;
+    for (const auto& [begin, end, whole] : expected[r]) faces += end - begin, whole_faces += whole ? end - begin : 0u;
+    spans += expected[r].size();
   }
-  EXPECT_GT(total, mesh.face_count() / 20);  // a mesh whose shared blocks matter
-  EXPECT_LT(total, mesh.face_count());
+  EXPECT_GT(faces, mesh.face_count() / 20);  // a mesh whose shared blocks matter
+  EXPECT_LT(faces, mesh.face_count());
+  EXPECT_GT(whole_faces, faces / 2);  // most lie in their range whole,
+  EXPECT_LT(whole_faces, faces);      // not all
+  EXPECT_LT(spans * 8, faces);        // in spans far fewer than the faces
 }
 
 TEST(RangeFaces, NothingIsListedForOneRangeOrBeyondTheCapOrForPolygons) {
@@ -75,8 +99,8 @@ TEST(RangeFaces, NothingIsListedForOneRangeOrBeyondTheCapOrForPolygons) {
   EXPECT_EQ(nk::detail::list_range_faces(mesh, bounds, {mesh.vertex_count(), 1}, mesh.face_count()).ranges(), 0u);
   const VertexPartition partition{mesh.vertex_count(), 8};
   std::size_t total = 0;
-  for (const U& list : listing_by_definition(mesh, bounds, partition)) total += list.size();
-  EXPECT_EQ(nk::detail::list_range_faces(mesh, bounds, partition, total).faces.size(), total);
+  for (const Spans& list : listing_by_definition(mesh, bounds, partition)) total += list.size();
+  EXPECT_EQ(nk::detail::list_range_faces(mesh, bounds, partition, total).spans.size(), total);
   EXPECT_EQ(nk::detail::list_range_faces(mesh, bounds, partition, total - 1).ranges(), 0u);
 
   // A Topology lists nothing on one thread, nor for a mesh with face offsets (its sums are not
@@ -129,7 +153,8 @@ void expect_per_frame_sums_bitwise(const nk::Mesh& m, const nk::MeshView& next, 
             nk::detail::vertex_partition(m.positions.size(), m.indices.size() / 3, bounds));
   const auto last = std::uint32_t(m.positions.size() - 1);
   bool guarded_listed = false;
-  for (const std::uint32_t f : topology.range_faces()->faces) guarded_listed |= bounds.max_vertex[f / block] == last;
+  for (const nk::detail::FaceSpan& span : topology.range_faces()->spans)
+    guarded_listed |= bounds.max_vertex[span.begin / block] == last;
   EXPECT_TRUE(guarded_listed);
   const nk::Topology copy = topology;  // copies share them
   EXPECT_EQ(copy.range_faces(), topology.range_faces());

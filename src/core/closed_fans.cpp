@@ -34,11 +34,12 @@
 namespace nk::detail {
 namespace {
 
-// The bits of a vertex's FanState word: the link sum modulo 2^62 below, one crossing seen,
-// and failed (a corner failed a test, or a second crossing came).
-constexpr std::uint64_t link_mask = (std::uint64_t(1) << 62) - 1;
-constexpr std::uint64_t crossed_bit = std::uint64_t(1) << 62;
-constexpr std::uint64_t failed_bit = std::uint64_t(1) << 63;
+// A vertex's FanState word (step 2 of closed_fans.hpp) is a sum modulo 2^64 of its corners'
+// terms: link term + crossing (1 when the wedge crosses) + failure (2^32 when the corner failed
+// a test). The crossings and failures, each fewer than 2^32, never reach into each other, so a
+// vertex whose link closes (link sum 0) ends with exactly crossings + failures * 2^32.
+constexpr std::uint64_t one_crossing = 1;
+constexpr std::uint64_t one_failure = std::uint64_t(1) << 32;
 // A corner fails unless u . N >= this times the largest squared edge length of its face:
 // the margin that makes the crossing count exact (closed_fans.hpp, Exactness).
 constexpr float min_turn = 1e-4f;
@@ -60,18 +61,12 @@ inline std::uint64_t mix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// Per vertex, the sums of step 2 (closed_fans.hpp) in one 64-bit word, so that a corner
-// costs one read-modify-write: the link sum mod 2^62 and the two flag bits above. A vertex is
-// one closed fan exactly when its word ends as crossed_bit alone.
+// Per vertex, the sums of step 2 (closed_fans.hpp) in one 64-bit word, so that a corner costs
+// one add, and the words of any split of the corners add up to the same word. A vertex is one
+// closed fan exactly when its word ends as one_crossing (closed_fans.hpp, Exactness). Kept as
+// two flag bits beside a 62-bit link sum, the update took ten instructions per corner, 40% of
+// the face pass.
 using FanState = std::uint64_t;
-
-// The word of two sets of corners from the words of each: link sums added, flags joined, and
-// failed when both crossed. A single corner's word is its link term (mod 2^62) with
-// crossed_bit when it crosses and failed_bit when it failed a test.
-inline FanState combine(FanState a, FanState b) {
-  const std::uint64_t second_crossing = (a & b & crossed_bit) << 1;
-  return ((a + b) & link_mask) | (a & ~link_mask) | (b & ~link_mask) | second_crossing;
-}
 
 // The per-corner tests, crossings and link terms of up to 64 faces, as structure of arrays so
 // that the branch-free arithmetic (the tests, the mixer) becomes one vectorised loop over the
@@ -83,8 +78,8 @@ struct alignas(64) CornerBatch {
   float x[3][capacity], y[3][capacity], z[3][capacity];
   float ux[3][capacity], uy[3][capacity], uz[3][capacity];
   std::uint32_t index[3][capacity];
-  // Per corner: its word for combine: h(next) - h(previous) mod 2^62, crossed_bit when its
-  // wedge crosses the vertex's reference ray, failed_bit unless it passed the tests (usable
+  // Per corner: its term of the word: h(next) - h(previous) mod 2^64, plus one_crossing when its
+  // wedge crosses the vertex's reference ray, plus one_failure unless it passed the tests (usable
   // face inside the cone, turning by a clear margin).
   std::uint64_t term[3][capacity];
 
@@ -171,7 +166,7 @@ struct alignas(64) CornerBatch {
     const float side_next = xy ? next.y * u.x - next.x * u.y : next.z * u.y - next.y * u.z;
     const float side_previous = xy ? previous.y * u.x - previous.x * u.y : previous.z * u.y - previous.y * u.z;
     const bool crosses = (side_next < 0) & (side_previous >= 0);
-    term[k][i] = (link_term & link_mask) | (crossed_bit * std::uint64_t(crosses)) | (failed_bit * std::uint64_t(!ok));
+    term[k][i] = link_term + one_crossing * std::uint64_t(crosses) + one_failure * std::uint64_t(!ok);
   }
 };
 
@@ -200,17 +195,17 @@ struct FacePass {
       for (std::size_t i = 0; i < count; ++i)
         for (std::size_t k = 0; k < 3; ++k) {
           const std::uint32_t v = batch.index[k][i];
-          states[v] = combine(states[v], batch.term[k][i]);
+          states[v] += batch.term[k][i];
         }
     }
   }
 };
 
 // Steps 2 and 3: the pass over all faces, then each vertex's verdict; grouped[v] is set to
-// whether v is left to the grouping, and the fans are counted. combine is commutative and
-// associative, so the faces need no partition by vertex: each thread adds its share of faces
-// into a word array of its own (made on the thread's first share, so a single thread has just
-// one), and the arrays are combined by the same operation. Partitioned by vertex ranges like
+// whether v is left to the grouping, and the fans are counted. The words are sums modulo 2^64,
+// so the faces need no partition by vertex: each thread adds its share of faces into a word
+// array of its own (made on the thread's first share, so a single thread has just one), and the
+// arrays are added up. Partitioned by vertex ranges like
 // the sums, every range rescanned the blocks of faces that reach into it -- on the 5.2 M sphere,
 // 2234 block visits for 1280 blocks with 8 ranges -- and two threads took 80-95 ms against 70
 // for one.
@@ -244,7 +239,7 @@ std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertic
     std::fill(grouped, grouped + vertices, std::uint8_t(0));
     return 0;
   }
-  // The other threads' words are combined into the first array, and each vertex judged, in
+  // The other threads' words are added into the first array, and each vertex judged, in
   // plain loops over local pointers (through the vector, every byte stored to `grouped` could
   // alias it, and the verdict took 6.5 ms on the ridged grid).
   const std::size_t fans = tbb::parallel_reduce(
@@ -256,16 +251,16 @@ std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertic
           const std::size_t begin = k * vertex_chunk, end = std::min(vertices, begin + vertex_chunk);
           for (std::size_t t = 1; t < arrays.size(); ++t) {
             const FanState* const __restrict other = arrays[t];
-            for (std::size_t v = begin; v < end; ++v) words[v] = combine(words[v], other[v]);
+            for (std::size_t v = begin; v < end; ++v) words[v] += other[v];
           }
           std::size_t left = 0, one_fan = 0;
           for (std::size_t v = begin; v < end; ++v) {
             const FanState s = words[v];
             // 0: no corners (closed_fans.hpp, step 3).
-            const bool group = (s != 0) & (s != crossed_bit);
+            const bool group = (s != 0) & (s != one_crossing);
             flags[v] = std::uint8_t(group);
             left += std::size_t(group);
-            one_fan += std::size_t(s == crossed_bit);
+            one_fan += std::size_t(s == one_crossing);
           }
           chunk_starts[k + 1] = left;
           found += one_fan;

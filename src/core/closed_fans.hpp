@@ -14,12 +14,14 @@
 //      at it is degenerate, has a unit normal outside the cone n . u >= cos c of
 //      one_fan_vertices.hpp, or turns by less than the margin below; otherwise each corner,
 //      a wedge from its next vertex to its previous one, adds
-//        link      += h(next) - h(previous) (mod 2^62), h a fixed 64-bit mixer of the vertex index;
+//        link      += h(next) - h(previous) (mod 2^64), h a fixed 64-bit mixer of the vertex index;
 //        crossings += 1 when the wedge crosses the vertex's reference ray: with the side value
 //                     s(w) = (w - v) . r for r = (-u.y, u.x, 0) when u.x^2 + u.y^2 >= 1/4, else
 //                     (0, -u.z, u.y) (both exactly orthogonal to u), when s(next) < 0 <= s(previous);
-//      all of it in one 64-bit word per vertex whose update is commutative and associative
-//      (closed_fans.cpp: FanState), so threads split the faces any way and combine their words;
+//        failures  += 1 when the corner failed;
+//      all of it in one 64-bit word per vertex, link + crossings + 2^32 failures (mod 2^64)
+//      (closed_fans.cpp: FanState), whose update is one add, so threads split the faces any way
+//      and add up their words;
 //   3. a vertex takes its vertex normal, as one fan, when it did not fail, link == 0 and
 //      crossings == 1. Why that is one closed manifold fan: link == 0 means every neighbour w
 //      is as often the next vertex of a corner at v as it is the previous one (unless sums of
@@ -45,13 +47,17 @@
 // 1e-7 of their distance to v; a corner fails unless u . N, the twice-area of its face's
 // projection, is at least 1e-4 times its face's largest squared edge (min_turn), which keeps
 // every wedge turning the same way under such a move. So the count is the exact winding number
-// of a polygon of positive turns, at any number of corners. The link test is exact in one
-// direction (a closed fan always sums to 0) and probabilistic in the other: a vertex whose
-// neighbours do not pair up passes only if the sums of h over its next and over its previous
-// vertices collide mod 2^62, about 2^-62 per vertex for meshes not constructed against this
-// fixed h. Such a vertex would get its vertex normal, which still lies within the cone of all
-// its faces, instead of its fans' normals. (So would a vertex with corners whose word ended at
-// zero, taken for one without corners: no crossing with link == 0 needs the same collision.)
+// of a polygon of positive turns, at any number of corners. The word holds it exactly where the
+// link closes: crossings and failures are each fewer than 2^32 (a mesh has fewer corners), so
+// crossings + 2^32 failures is below 2^64, and the word is 1 exactly when there is one crossing
+// and no failure. The link test is exact in one direction (a closed fan always sums to 0) and
+// probabilistic in the other: a vertex whose neighbours do not pair up passes only if its link
+// sum equals 1 - crossings - 2^32 failures mod 2^64, a collision of the sums of h over its next
+// and over its previous vertices, about 2^-64 per vertex for meshes not constructed against
+// this fixed h. Such a vertex would get its vertex normal, which still lies within the cone of
+// all its faces, instead of its fans' normals. (So would a vertex with corners whose word ended
+// at zero, taken for one without corners: with link == 0 that needs no crossing and no failure,
+// impossible by the winding argument, so it needs the same kind of collision.)
 #pragma once
 
 #include <cstddef>

@@ -34,6 +34,14 @@ struct RangeTarget {
   Lanes* records;
   std::uint32_t first, end;
   bool owns(std::uint32_t v) const { return v >= first && v < end; }
+  // records[v - first], addressed as one shift of v and an add of the records' address moved
+  // back by `first` records, which the load folds in (as records[v - first] it took a
+  // subtract, a shift and an add per corner: 6 of the area loop's 46 instructions per face).
+  // Integer arithmetic, because the moved-back address lies outside the array.
+  Lanes& record(std::uint32_t v) const {
+    const std::uintptr_t moved_back = reinterpret_cast<std::uintptr_t>(records) - std::uintptr_t(first) * sizeof(Lanes);
+    return *reinterpret_cast<Lanes*>(moved_back + std::uintptr_t(v) * sizeof(Lanes));
+  }
 };
 
 // How the corners of a face add into the range's records. Inside: every corner is the range's, so
@@ -52,11 +60,12 @@ inline Lanes load_position(const Vec3* positions, std::uint32_t v, std::uint32_t
 }
 
 // cross(e1, e2) lane by lane, the operations of cross() in corner_terms.hpp (so the same
-// floats); lane 3 is unspecified.
+// floats): t = e1 * e2.yzx - e1.yzx * e2 holds (z, x, y) of the cross product, each component
+// the same two products subtracted in the same order, and one more rotation puts it in place
+// (three shuffles, not four). Lane 3 is unspecified.
 inline Lanes cross_lanes(Lanes e1, Lanes e2) {
-  const Lanes a = __builtin_shufflevector(e1, e1, 1, 2, 0, 3), b = __builtin_shufflevector(e2, e2, 2, 0, 1, 3);
-  const Lanes c = __builtin_shufflevector(e1, e1, 2, 0, 1, 3), d = __builtin_shufflevector(e2, e2, 1, 2, 0, 3);
-  return a * b - c * d;
+  const Lanes t = e1 * __builtin_shufflevector(e2, e2, 1, 2, 0, 3) - __builtin_shufflevector(e1, e1, 1, 2, 0, 3) * e2;
+  return __builtin_shufflevector(t, t, 1, 2, 0, 3);
 }
 
 // Whether lane 0, 1 or 2 of squares (the squared components of a face vector) is positive: the
@@ -98,7 +107,7 @@ void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const R
     largest = squares > largest ? squares : largest;
     const Lanes term = __builtin_shufflevector(normal, one_term, 0, 1, 2, 7);
     for (int k = 0; k < 3; ++k)
-      if (K == Corners::Inside || t.owns(v[k])) t.records[v[k] - t.first] += term;
+      if (K == Corners::Inside || t.owns(v[k])) t.record(v[k]) += term;
   };
   walk([&](const std::uint32_t* v) { add.template operator()<Corners::Inside>(v); },
        [&](const std::uint32_t* v) { add.template operator()<C>(v); });
@@ -166,7 +175,7 @@ void add_batched_group(const Vec3* positions, const std::uint32_t* corners, std:
     for (int k = 0; k < 3; ++k) {
       if (!Inside && !t.owns(v[k])) continue;
       const float w = batch.weight(i, k);
-      t.records[v[k] - t.first] += direction * Lanes{w, w, w, 1};
+      t.record(v[k]) += direction * Lanes{w, w, w, 1};
       largest = std::max(largest, batch.length[i] * w);
     }
   }

@@ -116,19 +116,10 @@ struct alignas(64) CornerBatch {
       store_transposed(p[k], &x[k][i], &y[k][i], &z[k][i]);
       store_transposed(u[k], &ux[k][i], &uy[k][i], &uz[k][i]);
     }
-    // The corners in out's order, 3 j + k, packed: every four corners' x, y, z fill three lanes.
-    float* const packed = &out[3 * i].x;
-    for (std::size_t c = 0; c < 12; c += 4) {
-      const Lanes& c0 = u[c % 3][c / 3];
-      const Lanes& c1 = u[(c + 1) % 3][(c + 1) / 3];
-      const Lanes& c2 = u[(c + 2) % 3][(c + 2) / 3];
-      const Lanes& c3 = u[(c + 3) % 3][(c + 3) / 3];
-      const Lanes l0 = __builtin_shufflevector(c0, c1, 0, 1, 2, 4), l1 = __builtin_shufflevector(c1, c2, 1, 2, 4, 5);
-      const Lanes l2 = __builtin_shufflevector(c2, c3, 2, 4, 5, 6);
-      std::memcpy(packed + 3 * c, &l0, sizeof l0);
-      std::memcpy(packed + 3 * c + 4, &l1, sizeof l1);
-      std::memcpy(packed + 3 * c + 8, &l2, sizeof l2);
-    }
+    // The corners in out's order, 3 j + k.
+    Lanes corners[12];
+    for (std::size_t c = 0; c < 12; ++c) corners[c] = u[c % 3][c / 3];
+    store_packed_twelve(corners, &out[3 * i].x);
   }
 
   void compute(std::size_t count, float scale, float cone_cos2) {

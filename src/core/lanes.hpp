@@ -4,6 +4,7 @@
 // closed_fans.cpp; docs/normals.md, Sums in 16-byte records).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 
@@ -37,6 +38,20 @@ inline Transposed transpose(const Lanes* r) {
 inline void store_transposed(const Lanes* r, float* xs, float* ys, float* zs) {
   const Transposed t = transpose(r);
   std::memcpy(xs, &t.x, sizeof t.x), std::memcpy(ys, &t.y, sizeof t.y), std::memcpy(zs, &t.z, sizeof t.z);
+}
+
+// Lanes 0-2 of the twelve records c[0..11] written to out as 36 consecutive floats (twelve
+// Vec3s), with nine 16-byte stores instead of 36 scalar ones: every four records' x, y, z fill
+// three lanes' worth (closed_fans.cpp and one_fan_vertices.cpp write corner normals so).
+inline void store_packed_twelve(const Lanes* c, float* out) {
+  for (std::size_t i = 0; i < 12; i += 4) {
+    const Lanes l0 = __builtin_shufflevector(c[i], c[i + 1], 0, 1, 2, 4);
+    const Lanes l1 = __builtin_shufflevector(c[i + 1], c[i + 2], 1, 2, 4, 5);
+    const Lanes l2 = __builtin_shufflevector(c[i + 2], c[i + 3], 2, 4, 5, 6);
+    std::memcpy(out + 3 * i, &l0, sizeof l0);
+    std::memcpy(out + 3 * i + 4, &l1, sizeof l1);
+    std::memcpy(out + 3 * i + 8, &l2, sizeof l2);
+  }
 }
 
 }  // namespace nk::detail

@@ -15,6 +15,7 @@
 #include "corner_cache.hpp"
 #include "corner_terms.hpp"
 #include "face_corners.hpp"
+#include "lanes.hpp"
 #include "mesh_scan.hpp"
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/threads.hpp"
@@ -210,20 +211,69 @@ struct FacePass {
     // A copy on the stack, whose address does not escape: stores through `normals` cannot alias
     // it, so its pointers stay in registers instead of being reloaded after every store.
     const FacePass p = *this;
-    const std::uint32_t* const indices = p.mesh.indices.data();
-    for (std::size_t f = first; f < end; ++f) {
-      const std::size_t begin = Triangles ? 3 * f : p.mesh.face_begin(f);
-      const std::size_t size = Triangles ? 3 : p.mesh.face_size(f);
-      Vec3 direction;
-      const bool usable = face_direction(p.mesh, begin, size, p.scale, direction) && (!p.flat || p.flat[f] == 0);
-      const float squared_length = dot(direction, direction);
-      for (std::size_t c = begin; c < begin + size; ++c) {
-        const std::uint32_t v = indices[c];
-        const Vec3 u = p.axis[v];
-        if (p.normals) p.normals[c] = u;
-        if (p.fan_of_corner) p.fan_of_corner[c] = p.vertex_corners[p.corner_offsets[v]];
-        if (!usable || !within_cone(direction, squared_length, u, p.cone_cos2)) mark(p.grouped[v]);
+    std::size_t f = first;
+    if (Triangles && p.normals && !p.fan_of_corner) {
+      const auto last = std::uint32_t(p.mesh.positions.size() - 1);
+      for (; f + 4 <= end; f += 4) {
+        const std::uint32_t* v = p.mesh.indices.data() + 3 * f;
+        bool uses_last = false;
+        for (std::size_t c = 0; c < 12; ++c) uses_last |= v[c] == last;
+        if (uses_last)
+          for (std::size_t g = f; g < f + 4; ++g) p.run_one<true>(g);
+        else
+          p.run_four(f);
       }
+    }
+    for (; f < end; ++f) p.run_one<Triangles>(f);
+  }
+
+  template <bool Triangles>
+  void run_one(std::size_t f) const {
+    const std::uint32_t* const indices = mesh.indices.data();
+    const std::size_t begin = Triangles ? 3 * f : mesh.face_begin(f);
+    const std::size_t size = Triangles ? 3 : mesh.face_size(f);
+    Vec3 direction;
+    const bool usable = face_direction(mesh, begin, size, scale, direction) && (!flat || flat[f] == 0);
+    const float squared_length = dot(direction, direction);
+    for (std::size_t c = begin; c < begin + size; ++c) {
+      const std::uint32_t v = indices[c];
+      const Vec3 u = axis[v];
+      if (normals) normals[c] = u;
+      if (fan_of_corner) fan_of_corner[c] = vertex_corners[corner_offsets[v]];
+      if (!usable || !within_cone(direction, squared_length, u, cone_cos2)) mark(grouped[v]);
+    }
+  }
+
+  // run_one for the triangles [f, f + 4) when only their normals are wanted and none uses the
+  // last vertex: lane j for face f + j, the same expressions as face_direction and within_cone
+  // lane by lane (so the same decisions), the positions and vertex normals read by one 16-byte
+  // load each (axis has a padding entry) and transposed, the twelve corners written by nine
+  // 16-byte stores. Face by face it was bound by its 9 scalar stores per face, as the pass of
+  // closed_fans.cpp had been (docs/sharp-features.md, How it is computed).
+  void run_four(std::size_t f) const {
+    using Mask = std::int32_t __attribute__((vector_size(16)));
+    const std::uint32_t* const v = mesh.indices.data() + 3 * f;
+    Lanes p[3][4], u[12];
+    for (std::size_t j = 0; j < 4; ++j)
+      for (std::size_t k = 0; k < 3; ++k) {
+        p[k][j] = load_lanes(mesh.positions.data(), v[3 * j + k]);
+        u[3 * j + k] = load_lanes(axis, v[3 * j + k]);
+      }
+    store_packed_twelve(u, &normals[3 * f].x);
+    const Transposed p0 = transpose(p[0]), p1 = transpose(p[1]), p2 = transpose(p[2]);
+    const Lanes ax = (p1.x - p0.x) * scale, ay = (p1.y - p0.y) * scale, az = (p1.z - p0.z) * scale;
+    const Lanes bx = (p2.x - p0.x) * scale, by = (p2.y - p0.y) * scale, bz = (p2.z - p0.z) * scale;
+    const Lanes nx = ay * bz - az * by, ny = az * bx - ax * bz, nz = ax * by - ay * bx;
+    const Lanes squared = nx * nx + ny * ny + nz * nz;
+    Mask usable = squared > Lanes{};
+    if (flat) usable &= Mask{flat[f], flat[f + 1], flat[f + 2], flat[f + 3]} == Mask{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      const Lanes corner_u[4] = {u[k], u[3 + k], u[6 + k], u[9 + k]};
+      const Transposed t = transpose(corner_u);
+      const Lanes d = nx * t.x + ny * t.y + nz * t.z;
+      const Mask ok = usable & (d > Lanes{}) & (d * d >= cone_cos2 * squared);
+      for (std::size_t j = 0; j < 4; ++j)
+        if (ok[j] == 0) mark(grouped[v[3 * j + k]]);
     }
   }
 };
@@ -293,7 +343,10 @@ OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> po
   LargeBuffer<std::uint8_t> own_grouped;
   LargeBuffer<Vec3>& axis_buffer = lease.owns_lock() ? cache->axis : own_axis;
   LargeBuffer<std::uint8_t>& grouped_buffer = lease.owns_lock() ? cache->grouped : own_grouped;
-  if (!axis_buffer) axis_buffer = make_large_buffer<Vec3>(vertices);
+  if (!axis_buffer) {  // one padding entry, for run_four's 16-byte loads
+    axis_buffer = make_large_buffer<Vec3>(vertices + 1);
+    axis_buffer[vertices] = Vec3{};
+  }
   if (!grouped_buffer) grouped_buffer = make_large_buffer<std::uint8_t>(vertices);
   Vec3* const axis = axis_buffer.get();
   std::uint8_t* const grouped = grouped_buffer.get();

@@ -37,9 +37,12 @@ struct RangeTarget {
   // records[v - first], addressed as a shift of v added to the records' address moved back by
   // `first` records: two instructions per corner where records[v - first] took three and a
   // register copy (the area loop's 46 instructions per face became 40; one thread 3% faster).
-  // Integer arithmetic, because the moved-back address may lie outside the array.
+  // Integer arithmetic, because the moved-back address may lie outside the array (as a pointer
+  // it would not be valid; the integer cast back is what clang-tidy's no-int-to-ptr warns of,
+  // measured here to be the faster form).
   Lanes& record(std::uint32_t v) const {
     const std::uintptr_t moved_back = reinterpret_cast<std::uintptr_t>(records) - std::uintptr_t(first) * sizeof(Lanes);
+    // NOLINTNEXTLINE(performance-no-int-to-ptr)
     return *reinterpret_cast<Lanes*>(moved_back + std::uintptr_t(v) * sizeof(Lanes));
   }
 };

@@ -1,7 +1,8 @@
 // The faces a Topology lists per vertex range for its per-frame sums (src/core/range_faces.hpp):
-// exactly the faces of shared blocks that reach into each range, and sums over them bitwise the
-// from-scratch ones, under every weighting, with degenerate faces, on the thread counts that use
-// the lists and on one that does not.
+// exactly the faces of shared blocks that reach into each range, in spans, and sums over them
+// bitwise the from-scratch ones, under every weighting, with degenerate faces, on the thread
+// counts that use the lists and on one that does not. Also the walk from scratch over a shared
+// block's 16-face groups (src/core/touching_faces.hpp).
 #include <gtest/gtest.h>
 
 #include <tbb/global_control.h>
@@ -9,10 +10,12 @@
 
 #include <cstring>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "../../src/core/mesh_scan.hpp"
 #include "../../src/core/range_faces.hpp"
+#include "../../src/core/touching_faces.hpp"
 #include "normalkit/generate.hpp"
 #include "normalkit/normals.hpp"
 #include "normalkit/topology.hpp"
@@ -90,6 +93,47 @@ TEST(RangeFaces, ListsExactlyTheFacesOfSharedBlocksThatReachIntoEachRange) {
   EXPECT_GT(whole_faces, faces / 2);  // most lie in their range whole,
   EXPECT_LT(whole_faces, faces);      // not all
   EXPECT_LT(spans * 8, faces);        // in spans far fewer than the faces
+}
+
+TEST(TouchingFaces, GroupReachCountsTheCornersInTheRange) {
+  // Three faces: corners 0-2 in [10, 20), two of 3-5 in it, 6-8 outside.
+  const std::uint32_t indices[9] = {10, 11, 19, 9, 12, 19, 0, 5, 25};
+  using nk::detail::GroupReach;
+  EXPECT_EQ(nk::detail::group_reach(indices, 0, 1, 10, 20), GroupReach::all);
+  EXPECT_EQ(nk::detail::group_reach(indices, 1, 2, 10, 20), GroupReach::some);
+  EXPECT_EQ(nk::detail::group_reach(indices, 2, 3, 10, 20), GroupReach::none);
+  EXPECT_EQ(nk::detail::group_reach(indices, 0, 3, 10, 20), GroupReach::some);
+  EXPECT_EQ(nk::detail::group_reach(indices, 0, 3, 0, 26), GroupReach::all);
+}
+
+// Every face with a corner in the range visited once, in face order: untested (`inside`)
+// exactly when its whole group of 16 lies in the range, tested otherwise.
+TEST(TouchingFaces, GroupsWhollyInTheRangeAreVisitedUntested) {
+  const nk::Mesh m = nk::icosphere(7);
+  const nk::MeshView mesh = m.view();
+  const VertexPartition partition{mesh.vertex_count(), 8};
+  std::size_t whole = 0, tested = 0;
+  for (std::size_t r = 0; r < partition.ranges; ++r) {
+    const std::uint32_t first = partition.first(r), end = partition.end(r);
+    std::vector<std::pair<std::size_t, bool>> visited, expected;
+    const std::uint32_t* indices = mesh.indices.data();
+    nk::detail::for_touching_groups(
+        indices, 0, mesh.face_count(), first, end,
+        [&](const std::uint32_t* v) { visited.emplace_back((v - indices) / 3, true); },
+        [&](const std::uint32_t* v) { visited.emplace_back((v - indices) / 3, false); });
+    for (std::size_t g = 0; g < mesh.face_count(); g += 16) {
+      const std::size_t g_end = std::min(mesh.face_count(), g + 16);
+      auto in = [&](std::size_t c) { return mesh.indices[c] >= first && mesh.indices[c] < end; };
+      bool all = true;
+      for (std::size_t c = 3 * g; c < 3 * g_end; ++c) all &= in(c);
+      for (std::size_t f = g; f < g_end; ++f)
+        if (in(3 * f) || in(3 * f + 1) || in(3 * f + 2)) expected.emplace_back(f, all);
+    }
+    EXPECT_EQ(visited, expected) << "range " << r;
+    for (const auto& [f, untested] : expected) (untested ? whole : tested) += 1;
+  }
+  EXPECT_GT(whole, 0u);
+  EXPECT_GT(tested, 0u);
 }
 
 TEST(RangeFaces, NothingIsListedForOneRangeOrBeyondTheCapOrForPolygons) {

@@ -196,10 +196,9 @@ struct FacePass {
 // whether v is left to the grouping, and the fans are counted. The words are sums modulo 2^64,
 // so the faces need no partition by vertex: each thread adds its share of faces into a word
 // array of its own (made on the thread's first share, so a single thread has just one), and the
-// arrays are added up. Partitioned by vertex ranges like
-// the sums, every range rescanned the blocks of faces that reach into it -- on the 5.2 M sphere,
-// 2234 block visits for 1280 blocks with 8 ranges -- and two threads took 80-95 ms against 70
-// for one.
+// arrays are added up. Partitioned by vertex ranges like the sums, every range rescanned the
+// blocks of faces that reach into it -- on the 5.2 M sphere, 2234 block visits for 1280 blocks
+// with 8 ranges -- and two threads took 80-95 ms against 70 for one.
 std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertices, std::uint8_t* grouped,
                      std::vector<std::size_t>& chunk_starts) {
   using States = LargeBuffer<FanState>;

@@ -50,7 +50,7 @@ struct RangeTarget {
 // How the corners of a face add into the range's records. Inside: every corner is the range's, so
 // none is tested (the common case's loop has no test at all: 6-8% of the call). Tested: a corner
 // adds when the range owns it. (A third way, every corner adding into its record or else into a
-// sink, chosen by a mask, made a reused Topology's call 12% slower: the branches of Tested are
+// sink, chosen by a mask, made a reused Topology's call 13% slower: the branches of Tested are
 // predicted well, since most faces reaching into a range lie in it whole or not at all.)
 enum class Corners { Inside, Tested };
 

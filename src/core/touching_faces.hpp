@@ -13,22 +13,13 @@ inline bool touches(const std::uint32_t* v, std::uint32_t first, std::uint32_t e
   return (v[0] >= first && v[0] < end) || (v[1] >= first && v[1] < end) || (v[2] >= first && v[2] < end);
 }
 
-// True when a corner of faces [g, g_end) lies in [first, end). A task rescans every block that
-// reaches into its vertex range, and on a mesh in first-use order most of such a block's faces
-// are another range's, with a few that reach back to old vertices (on the 5.2 M sphere with 8
-// ranges, 1.75 block visits per block). One unsigned compare per index, which the compiler
-// vectorises, lets the loops below skip those faces a group at a time instead of testing each,
-// and the batched weightings no longer evaluate them at all (docs/benchmarks.md).
-inline bool group_touches(const std::uint32_t* indices, std::size_t g, std::size_t g_end, std::uint32_t first,
-                          std::uint32_t end) {
-  const std::uint32_t span = end - first;
-  std::uint32_t any = 0;
-  for (std::size_t c = 3 * g; c < 3 * g_end; ++c) any |= std::uint32_t(indices[c] - first < span);
-  return any != 0;
-}
-
-// How many corners of faces [g, g_end) lie in [first, end): none, some or all of them (the
-// same vectorised compare as group_touches).
+// How many corners of faces [g, g_end) lie in [first, end): none, some or all of them. A task
+// rescans every block that reaches into its vertex range, and on a mesh in first-use order most
+// of such a block's faces are another range's, with a few that reach back to old vertices (on
+// the 5.2 M sphere with 8 ranges, 1.75 block visits per block). One unsigned compare per index,
+// which the compiler vectorises, lets the loops below skip those faces a group at a time instead
+// of testing each, and the batched weightings no longer evaluate them at all
+// (docs/benchmarks.md); a group wholly in the range needs no test of its corners.
 enum class GroupReach { none, some, all };
 inline GroupReach group_reach(const std::uint32_t* indices, std::size_t g, std::size_t g_end, std::uint32_t first,
                               std::uint32_t end) {
@@ -36,6 +27,12 @@ inline GroupReach group_reach(const std::uint32_t* indices, std::size_t g, std::
   std::uint32_t in = 0;
   for (std::size_t c = 3 * g; c < 3 * g_end; ++c) in += std::uint32_t(indices[c] - first < span);
   return in == 0 ? GroupReach::none : in == 3 * (g_end - g) ? GroupReach::all : GroupReach::some;
+}
+
+// True when a corner of faces [g, g_end) lies in [first, end).
+inline bool group_touches(const std::uint32_t* indices, std::size_t g, std::size_t g_end, std::uint32_t first,
+                          std::uint32_t end) {
+  return group_reach(indices, g, g_end, first, end) != GroupReach::none;
 }
 
 // Calls visit(v), v the face's three indices, for each face of [face_begin, face_end) with a

@@ -263,8 +263,67 @@ inline BoundCounts finish_four(const Lanes* r, float limit, float* normal, std::
 }
 #endif
 
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__)
+// The lane indices that interleave 16 normals' x, y and z (AoS, 48 floats) as three 16-float
+// stores, two two-source permutes each: pick[b] takes lane l of store b from x (j) or y (16 + j),
+// j = (16 b + l) / 3 the normal it belongs to, and place[b] keeps those lanes (l) and takes z
+// (16 + j) for the third component of each normal.
+struct Interleave {
+  std::int32_t pick[3][16], place[3][16];
+};
+constexpr Interleave interleave_indices() {
+  Interleave t{};
+  for (int b = 0; b < 3; ++b)
+    for (int l = 0; l < 16; ++l) {
+      const int i = 16 * b + l, j = i / 3, c = i % 3;
+      t.pick[b][l] = c == 1 ? 16 + j : j;
+      t.place[b][l] = c == 2 ? 16 + j : l;
+    }
+  return t;
+}
+inline constexpr Interleave interleave = interleave_indices();
+
+// finish_four on sixteen records, in 512-bit registers: the same operations lane by lane (so the
+// same floats), the sixteen records transposed with four two-source permutes and four 256-bit
+// half shuffles, the normals interleaved back with six permutes into three 64-byte stores, the
+// open flags one 16-byte store. Measured against four finish_four calls: see docs/normals.md,
+// Sums in 16-byte records.
+inline BoundCounts finish_sixteen(const Lanes* r, float limit, float* normal, std::uint8_t* open) {
+  const float* p = &r[0][0];
+  const __m512 r0 = _mm512_loadu_ps(p), r1 = _mm512_loadu_ps(p + 16), r2 = _mm512_loadu_ps(p + 32),
+               r3 = _mm512_loadu_ps(p + 48);
+  // xy: x of the 8 records of two registers, then their y; zk likewise.
+  const __m512i xy_lanes = _mm512_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28, 1, 5, 9, 13, 17, 21, 25, 29);
+  const __m512i zk_lanes = _mm512_setr_epi32(2, 6, 10, 14, 18, 22, 26, 30, 3, 7, 11, 15, 19, 23, 27, 31);
+  const __m512 xy_low = _mm512_permutex2var_ps(r0, xy_lanes, r1), xy_high = _mm512_permutex2var_ps(r2, xy_lanes, r3);
+  const __m512 zk_low = _mm512_permutex2var_ps(r0, zk_lanes, r1), zk_high = _mm512_permutex2var_ps(r2, zk_lanes, r3);
+  const __m512 x = __builtin_shufflevector(xy_low, xy_high, 0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23);
+  const __m512 y = __builtin_shufflevector(xy_low, xy_high, 8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31);
+  const __m512 z = __builtin_shufflevector(zk_low, zk_high, 0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23);
+  const __m512 k = __builtin_shufflevector(zk_low, zk_high, 8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31);
+  // The zero-masked square root with every lane kept: GCC 12's _mm512_sqrt_ps reads an
+  // "undefined" register its own -Wmaybe-uninitialized then reports.
+  const __m512 sum_length = _mm512_maskz_sqrt_ps(__mmask16(0xffff), x * x + y * y + z * z);
+  const __m512 ones = _mm512_set1_ps(1.0f);
+  const __mmask16 none = _mm512_cmp_ps_mask(k, _mm512_setzero_ps(), _CMP_EQ_OQ);
+  const __mmask16 decided =
+      _mm512_cmp_ps_mask(k, _mm512_set1_ps(float(max_bounded_corners)), _CMP_LE_OQ) &
+      _mm512_cmp_ps_mask(sum_length, _mm512_set1_ps(limit) * k, _CMP_GT_OQ);
+  const __mmask16 open_mask = __mmask16(~decided & ~none);
+  const __m512 factor = _mm512_mask_div_ps(_mm512_maskz_mov_ps(open_mask, ones), decided, ones, sum_length);
+  const __m512 nx = x * factor, ny = y * factor, nz = z * factor;
+  for (int b = 0; b < 3; ++b) {
+    const __m512 xy = _mm512_permutex2var_ps(nx, _mm512_loadu_si512(interleave.pick[b]), ny);
+    _mm512_storeu_ps(normal + 16 * b, _mm512_permutex2var_ps(xy, _mm512_loadu_si512(interleave.place[b]), nz));
+  }
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(open), _mm_maskz_mov_epi8(open_mask, _mm_set1_epi8(1)));
+  return {std::size_t(__builtin_popcount(none)), std::size_t(__builtin_popcount(open_mask))};
+}
+#endif
+
 // out and undecided for the range from its records, with the bound's limit = bound_factor * L:
-// four records at a time, the rest (and every record without SSE2) through store_bounded.
+// sixteen records at a time where AVX-512 is compiled in, then four, the rest (and every record
+// without SSE2) through store_bounded.
 BoundCounts finish_range(const RangeTarget& target, float limit, Vec3* out, std::uint8_t* undecided) {
   const Lanes* records = target.records;
   const std::size_t count = target.end - target.first;
@@ -272,6 +331,12 @@ BoundCounts finish_range(const RangeTarget& target, float limit, Vec3* out, std:
   std::uint8_t* open = undecided + target.first;
   BoundCounts counts;
   std::size_t n = 0;
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__)
+  for (; n + 16 <= count; n += 16) {
+    const BoundCounts sixteen = finish_sixteen(records + n, limit, normal + 3 * n, open + n);
+    counts.empty += sixteen.empty, counts.undecided += sixteen.undecided;
+  }
+#endif
 #if defined(__SSE2__)
   for (; n + 4 <= count; n += 4) {
     const BoundCounts four = finish_four(records + n, limit, normal + 3 * n, open + n);

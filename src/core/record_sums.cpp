@@ -82,11 +82,32 @@ inline bool any_positive_xyz(Lanes squares) {
 #endif
 }
 
+#if defined(__AVX__)
+// Two faces' vectors side by side, face a in lanes 0-3 and face b in lanes 4-7 (add_area_terms'
+// face pairs).
+using PairLanes = float __attribute__((vector_size(32)));
+inline PairLanes pair_of(Lanes a, Lanes b) { return PairLanes(_mm256_insertf128_ps(_mm256_castps128_ps256(a), b, 1)); }
+inline Lanes low_of(PairLanes p) { return __builtin_shufflevector(p, p, 0, 1, 2, 3); }
+inline Lanes high_of(PairLanes p) { return __builtin_shufflevector(p, p, 4, 5, 6, 7); }
+
+// cross_lanes on both faces of a pair at once (the same operations, so the same floats).
+inline PairLanes cross_pair(PairLanes e1, PairLanes e2) {
+  const PairLanes t = e1 * __builtin_shufflevector(e2, e2, 1, 2, 0, 3, 5, 6, 4, 7) -
+                      __builtin_shufflevector(e1, e1, 1, 2, 0, 3, 5, 6, 4, 7) * e2;
+  return __builtin_shufflevector(t, t, 1, 2, 0, 3, 5, 6, 4, 7);
+}
+#endif
+
 // The area terms of the faces walk(inside, other) visits (for faces with a corner in the range,
-// in face order: inside(v) for those known to lie in it whole, other(v), whose corners are
-// tested, for the rest, v a face's three indices) added into the range's records; squares_max
-// keeps the largest squared component of any term, lane by lane. Guarded: a face may use the
-// last vertex, whose position cannot be read with 16 bytes.
+// in face order: inside(v, n) for runs of n faces known to lie in it whole, other(v), whose
+// corners are tested, for the rest, v a face's three indices) added into the range's records;
+// squares_max keeps the largest squared component of any term, lane by lane. Guarded: a face may
+// use the last vertex, whose position cannot be read with 16 bytes.
+//
+// Where AVX is compiled in, the faces of a run go two at a time through 256-bit registers
+// (add_pair): each half does what add does for its face, lane by lane, and the six corners add in
+// face order, so the sums are bitwise those of one face at a time, with 36 instructions per face
+// instead of 40 (docs/normals.md, Sums in 16-byte records).
 template <bool Guarded, typename Walk>
 void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const RangeTarget& target, Lanes& squares_max,
                     std::size_t& degenerate) {
@@ -112,8 +133,50 @@ void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const R
     for (int k = 0; k < 3; ++k)
       if (K == Corners::Inside || t.owns(v[k])) t.record(v[k]) += term;
   };
-  walk([&](const std::uint32_t* v) { add.template operator()<Corners::Inside>(v); },
-       [&](const std::uint32_t* v) { add.template operator()<Corners::Tested>(v); });
+#if defined(__AVX__)
+  // Faces v[0..2] and v[3..5], every corner in the range. A degenerate face's squares are zero,
+  // so taking the largest of them changes nothing.
+  PairLanes largest_pair = pair_of(largest, largest);
+  const PairLanes scale_pair = PairLanes{} + scale;
+  const PairLanes one_pair{0, 0, 0, 1, 0, 0, 0, 1};
+  const auto add_pair = [&](const std::uint32_t* v) {
+    const auto pair_position = [&](int k) {
+      return PairLanes(_mm256_insertf128_ps(_mm256_castps128_ps256(position(v[k])), position(v[3 + k]), 1));
+    };
+    const PairLanes p0 = pair_position(0);
+    const PairLanes normal = cross_pair((pair_position(1) - p0) * scale_pair, (pair_position(2) - p0) * scale_pair);
+    const PairLanes squares = normal * normal;
+    const int positive = _mm256_movemask_ps(_mm256_cmp_ps(squares, PairLanes{}, _CMP_GT_OQ));
+    largest_pair = squares > largest_pair ? squares : largest_pair;
+    const PairLanes term = __builtin_shufflevector(normal, one_pair, 0, 1, 2, 11, 4, 5, 6, 15);
+    if (positive & 0b111) {
+      const Lanes a = low_of(term);
+      t.record(v[0]) += a, t.record(v[1]) += a, t.record(v[2]) += a;
+    } else {
+      ++degenerate;
+    }
+    if (positive & 0b1110000) {
+      const Lanes b = high_of(term);
+      t.record(v[3]) += b, t.record(v[4]) += b, t.record(v[5]) += b;
+    } else {
+      ++degenerate;
+    }
+  };
+#endif
+  const auto add_run = [&](const std::uint32_t* v, std::size_t count) {
+    std::size_t f = 0;
+#if defined(__AVX__)
+    if constexpr (!Guarded)
+      for (; f + 2 <= count; f += 2) add_pair(v + 3 * f);
+#endif
+    for (; f < count; ++f) add.template operator()<Corners::Inside>(v + 3 * f);
+  };
+  walk(add_run, [&](const std::uint32_t* v) { add.template operator()<Corners::Tested>(v); });
+#if defined(__AVX__)
+  const Lanes low = low_of(largest_pair), high = high_of(largest_pair);
+  largest = low > largest ? low : largest;
+  largest = high > largest ? high : largest;
+#endif
   squares_max = largest;
 }
 
@@ -124,7 +187,7 @@ auto block_walk(const MeshView& mesh, std::size_t face_begin, std::size_t face_e
   return [&mesh, face_begin, face_end, t](const auto& inside, const auto& other) {
     const std::uint32_t* indices = mesh.indices.data();
     if constexpr (Inside)
-      for_touching_faces(indices, face_begin, face_end, true, t.first, t.end, inside);
+      inside(indices + 3 * face_begin, face_end - face_begin);
     else
       for_touching_groups(indices, face_begin, face_end, t.first, t.end, inside, other);
   };
@@ -137,7 +200,7 @@ inline auto listed_walk(const MeshView& mesh, std::span<const FaceSpan> spans) {
     const std::uint32_t* indices = mesh.indices.data();
     for (const FaceSpan& span : spans) {
       if (span.whole)
-        for (std::size_t f = span.begin; f < span.end; ++f) inside(indices + 3 * f);
+        inside(indices + 3 * span.begin, span.end - span.begin);
       else
         for (std::size_t f = span.begin; f < span.end; ++f) other(indices + 3 * f);
     }

@@ -53,8 +53,9 @@ inline void for_touching_faces(const std::uint32_t* indices, std::size_t face_be
 }
 
 // for_touching_faces for a block that is not inside the range, telling each face's visit
-// whether its whole group of 16 lies in the range: inside(v) for the faces of such groups (no
-// corner needs a test), tested(v) for the other faces with a corner in the range.
+// whether its whole group of 16 lies in the range: inside(v, n) for such a group, v the first
+// face's indices and n its faces (no corner needs a test), tested(v) for each other face with a
+// corner in the range.
 template <typename Inside, typename Tested>
 inline void for_touching_groups(const std::uint32_t* indices, std::size_t face_begin, std::size_t face_end,
                                 std::uint32_t first, std::uint32_t end, const Inside& inside, const Tested& tested) {
@@ -64,7 +65,7 @@ inline void for_touching_groups(const std::uint32_t* indices, std::size_t face_b
     const GroupReach reach = group_reach(indices, g, g_end, first, end);
     if (reach == GroupReach::none) continue;
     if (reach == GroupReach::all) {
-      for (std::size_t f = g; f < g_end; ++f) inside(indices + 3 * f);
+      inside(indices + 3 * g, g_end - g);
       continue;
     }
     for (std::size_t f = g; f < g_end; ++f) {

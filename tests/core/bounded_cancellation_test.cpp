@@ -209,6 +209,36 @@ TEST(BoundedCancellation, RenumberedCopyOfAShuffledMesh) {
   EXPECT_EQ(expect_same_as_with_lengths(m, Weighting::Angle).topology.undecided, 0u);
 }
 
+TEST(BoundedCancellation, TheLongestTermBoundsTheTestWhereverItsFaceSits) {
+  // The fin of the test above, its two long faces second and fourth among tiny ones (terms
+  // ~1e-8 of theirs): where two faces go through the area loop together (record_sums.cpp,
+  // add_pair), the fin's faces are the second of each pair, and the bound's longest term L must
+  // come from them. Were it taken from the tiny faces only, the hinge would pass the bound and
+  // be normalised instead of cancelled.
+  Mesh m;
+  m.positions = {{0, 0, 5}, {1, 0, 5}, {0, 1, 5}, {0, 1, 5 + 1.5e-4f}};
+  const auto add_tiny_face = [&m](float x) {
+    const std::uint32_t t = std::uint32_t(m.positions.size());
+    m.positions.insert(m.positions.end(), {{x, 0, 0}, {x + 1e-4f, 0, 0}, {x, 1e-4f, 0}});
+    m.indices.insert(m.indices.end(), {t, t + 1, t + 2});
+  };
+  add_tiny_face(10);
+  m.indices.insert(m.indices.end(), {0, 1, 2});
+  add_tiny_face(11);
+  m.indices.insert(m.indices.end(), {0, 3, 1});
+  add_tiny_face(12);
+  add_tiny_face(13);
+  // One unused vertex last: a block using the last vertex reads it by its three floats, one face
+  // at a time, and this mesh is one block.
+  m.positions.push_back({20, 20, 20});
+  const Reports r = expect_same_as_with_lengths(m, Weighting::Area);
+  // Undecided: the hinge's two vertices and the tiny faces' twelve, whose terms are far below L.
+  EXPECT_EQ(r.counted.undecided, 14u);
+  EXPECT_EQ(r.topology.undecided, 14u);
+  std::vector<Vec3> out(m.positions.size());
+  EXPECT_EQ(vertex_normals(m.view(), out, {.weighting = Weighting::Area}).cancelled_vertices, 2u);
+}
+
 TEST(BoundedCancellation, DegenerateFacesOfAParallelCallAreCountedOnce) {
   // Large enough for several vertex ranges, whose tasks evaluate the faces they share each: a
   // degenerate face is counted by the owner of its corner 0 only.

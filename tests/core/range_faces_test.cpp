@@ -106,8 +106,8 @@ TEST(TouchingFaces, GroupReachCountsTheCornersInTheRange) {
   EXPECT_EQ(nk::detail::group_reach(indices, 0, 3, 0, 26), GroupReach::all);
 }
 
-// Every face with a corner in the range visited once, in face order: untested (`inside`)
-// exactly when its whole group of 16 lies in the range, tested otherwise.
+// Every face with a corner in the range visited once, in face order: untested (`inside`, a run
+// of the group's faces) exactly when its whole group of 16 lies in the range, tested otherwise.
 TEST(TouchingFaces, GroupsWhollyInTheRangeAreVisitedUntested) {
   const nk::Mesh m = nk::icosphere(7);
   const nk::MeshView mesh = m.view();
@@ -119,7 +119,9 @@ TEST(TouchingFaces, GroupsWhollyInTheRangeAreVisitedUntested) {
     const std::uint32_t* indices = mesh.indices.data();
     nk::detail::for_touching_groups(
         indices, 0, mesh.face_count(), first, end,
-        [&](const std::uint32_t* v) { visited.emplace_back((v - indices) / 3, true); },
+        [&](const std::uint32_t* v, std::size_t count) {
+          for (std::size_t f = 0; f < count; ++f) visited.emplace_back((v - indices) / 3 + f, true);
+        },
         [&](const std::uint32_t* v) { visited.emplace_back((v - indices) / 3, false); });
     for (std::size_t g = 0; g < mesh.face_count(); g += 16) {
       const std::size_t g_end = std::min(mesh.face_count(), g + 16);

@@ -361,17 +361,18 @@ inline BoundCounts finish_sixteen(const Lanes* r, float limit, float* normal, st
   const __m512 xy_low = _mm512_permutex2var_ps(r0, xy_lanes, r1), xy_high = _mm512_permutex2var_ps(r2, xy_lanes, r3);
   const __m512 zk_low = _mm512_permutex2var_ps(r0, zk_lanes, r1), zk_high = _mm512_permutex2var_ps(r2, zk_lanes, r3);
   const __m512 x = __builtin_shufflevector(xy_low, xy_high, 0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23);
-  const __m512 y = __builtin_shufflevector(xy_low, xy_high, 8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31);
+  const __m512 y =
+      __builtin_shufflevector(xy_low, xy_high, 8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31);
   const __m512 z = __builtin_shufflevector(zk_low, zk_high, 0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23);
-  const __m512 k = __builtin_shufflevector(zk_low, zk_high, 8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31);
+  const __m512 k =
+      __builtin_shufflevector(zk_low, zk_high, 8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31);
   // The zero-masked square root with every lane kept: GCC 12's _mm512_sqrt_ps reads an
   // "undefined" register its own -Wmaybe-uninitialized then reports.
   const __m512 sum_length = _mm512_maskz_sqrt_ps(__mmask16(0xffff), x * x + y * y + z * z);
   const __m512 ones = _mm512_set1_ps(1.0f);
   const __mmask16 none = _mm512_cmp_ps_mask(k, _mm512_setzero_ps(), _CMP_EQ_OQ);
-  const __mmask16 decided =
-      _mm512_cmp_ps_mask(k, _mm512_set1_ps(float(max_bounded_corners)), _CMP_LE_OQ) &
-      _mm512_cmp_ps_mask(sum_length, _mm512_set1_ps(limit) * k, _CMP_GT_OQ);
+  const __mmask16 decided = _mm512_cmp_ps_mask(k, _mm512_set1_ps(float(max_bounded_corners)), _CMP_LE_OQ) &
+                            _mm512_cmp_ps_mask(sum_length, _mm512_set1_ps(limit) * k, _CMP_GT_OQ);
   const __mmask16 open_mask = __mmask16(~decided & ~none);
   const __m512 factor = _mm512_mask_div_ps(_mm512_maskz_mov_ps(open_mask, ones), decided, ones, sum_length);
   const __m512 nx = x * factor, ny = y * factor, nz = z * factor;

@@ -94,7 +94,12 @@ inline constexpr std::size_t scratch_pool_bytes = std::size_t(512) << 20;
 // At least `bytes` of scratch, nullptr when out of memory; block_bytes is set to the size of the
 // block, which release_scratch takes back.
 void* acquire_scratch(std::size_t bytes, std::size_t& block_bytes) noexcept;
-void release_scratch(void* p, std::size_t block_bytes) noexcept;
+// acquire_scratch with the first `bytes` zero; zero_bytes is set to how many leading bytes of the
+// block are zero (at least `bytes`). A pooled block that was released with its zero bytes
+// declared (below) is handed out without clearing what is known to be zero.
+void* acquire_zeroed_scratch(std::size_t bytes, std::size_t& block_bytes, std::size_t& zero_bytes) noexcept;
+// Takes a block back; zero_bytes: how many of its leading bytes the owner guarantees are zero.
+void release_scratch(void* p, std::size_t block_bytes, std::size_t zero_bytes = 0) noexcept;
 // Frees the scratch the pool holds; the next calls allocate afresh.
 void release_scratch_memory() noexcept;
 // The bytes the pool holds now.
@@ -102,7 +107,9 @@ std::size_t scratch_memory_held() noexcept;
 
 struct LargeRelease {
   std::size_t block_bytes = 0;
-  void operator()(void* p) const noexcept { release_scratch(p, block_bytes); }
+  std::size_t zero_bytes = 0;  // leading bytes known zero when the buffer was made (make_zeroed_buffer)
+  bool zero_restored = false;  // set by restored_zero: they are zero again
+  void operator()(void* p) const noexcept { release_scratch(p, block_bytes, zero_restored ? zero_bytes : 0); }
 };
 
 template <typename T>
@@ -119,6 +126,27 @@ LargeBuffer<T> make_large_buffer(std::size_t n) {
   LargeBuffer<T> buffer(memory, LargeRelease{block_bytes});
   if (!buffer) throw std::bad_alloc();
   return buffer;
+}
+
+// make_large_buffer with the n elements zero (all bits). An owner that leaves every element it
+// wrote zero again (the record sums zero each record as they finish it: docs/normals.md) says so
+// with restored_zero before the buffer goes, and the next zeroed buffer of the block is not
+// cleared again: on a 5.2 M-triangle mesh that clearing was a pass over 42 MB per call.
+template <typename T>
+LargeBuffer<T> make_zeroed_buffer(std::size_t n) {
+  static_assert(std::is_trivially_copyable_v<T> && std::is_trivially_destructible_v<T>);
+  if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+  std::size_t block_bytes = 0, zero_bytes = 0;
+  T* memory = static_cast<T*>(acquire_zeroed_scratch(n * sizeof(T), block_bytes, zero_bytes));
+  LargeBuffer<T> buffer(memory, LargeRelease{block_bytes, zero_bytes});
+  if (!buffer) throw std::bad_alloc();
+  return buffer;
+}
+
+// Declares that every byte of a make_zeroed_buffer buffer is zero again.
+template <typename T>
+void restored_zero(LargeBuffer<T>& buffer) noexcept {
+  buffer.get_deleter().zero_restored = true;
 }
 
 }  // namespace nk

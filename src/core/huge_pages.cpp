@@ -1,7 +1,9 @@
 // See normalkit/huge_pages.hpp for why large arrays ask for transparent huge pages.
 #include "normalkit/huge_pages.hpp"
 
+#include <algorithm>
 #include <cstdlib>
+#include <cstring>
 #include <mutex>
 #include <new>
 #include <vector>
@@ -41,11 +43,12 @@ void release_large(void* p) noexcept { std::free(p); }
 
 namespace {
 
-// Blocks of at least large_allocation_bytes, with their size: what they were first allocated
-// for, rounded up to whole huge pages.
+// Blocks of at least large_allocation_bytes, with their size (what they were first allocated
+// for, rounded up to whole huge pages) and how many of their leading bytes are known zero.
 struct Block {
   void* memory;
   std::size_t bytes;
+  std::size_t zero_bytes = 0;
 };
 
 struct ScratchPool {
@@ -54,12 +57,17 @@ struct ScratchPool {
   std::size_t held = 0;
 
   // The smallest block of at least `bytes` and at most twice that, taken out; an empty Block
-  // if none.
-  Block take(std::size_t bytes) {
+  // if none. Among those, one whose first `zero` bytes are zero first when zero > 0, else one
+  // with no zero bytes first (so as not to spend a cleared block on a request that need not be).
+  Block take(std::size_t bytes, std::size_t zero = 0) {
     std::lock_guard lock(mutex);
+    const auto preferred = [zero](const Block& b) { return zero > 0 ? b.zero_bytes >= zero : b.zero_bytes == 0; };
+    const auto better = [&](const Block& a, const Block& b) {
+      return preferred(a) != preferred(b) ? preferred(a) : a.bytes < b.bytes;
+    };
     auto best = blocks.end();
     for (auto b = blocks.begin(); b != blocks.end(); ++b)
-      if (b->bytes >= bytes && b->bytes <= 2 * bytes && (best == blocks.end() || b->bytes < best->bytes)) best = b;
+      if (b->bytes >= bytes && b->bytes <= 2 * bytes && (best == blocks.end() || better(*b, *best))) best = b;
     if (best == blocks.end()) return {nullptr, 0};
     const Block taken = *best;
     held -= taken.bytes;
@@ -69,10 +77,10 @@ struct ScratchPool {
 
   // Keeps the block, freeing the oldest ones held while more than scratch_pool_bytes would be
   // (and the block itself if the list cannot grow).
-  void give(void* memory, std::size_t bytes) {
+  void give(void* memory, std::size_t bytes, std::size_t zero_bytes) {
     std::lock_guard lock(mutex);
     try {
-      blocks.push_back({memory, bytes});
+      blocks.push_back({memory, bytes, zero_bytes});
     } catch (const std::bad_alloc&) {
       release_large(memory);
       return;
@@ -118,10 +126,29 @@ void* acquire_scratch(std::size_t bytes, std::size_t& block_bytes) noexcept {
   return allocate_large(rounded);
 }
 
-void release_scratch(void* p, std::size_t block_bytes) noexcept {
+void* acquire_zeroed_scratch(std::size_t bytes, std::size_t& block_bytes, std::size_t& zero_bytes) noexcept {
+  block_bytes = bytes, zero_bytes = 0;
+  Block block{nullptr, 0};
+  if (bytes >= large_allocation_bytes) {
+    const std::size_t rounded = round_to_huge_pages(bytes);
+    if (rounded < bytes) return nullptr;  // overflow
+    block = pool().take(rounded, bytes);
+    if (!block.memory) block = {allocate_large(rounded), rounded};
+  } else {
+    block = {allocate_large(bytes), bytes};
+  }
+  if (!block.memory) return nullptr;
+  if (block.zero_bytes < bytes)
+    std::memset(static_cast<char*>(block.memory) + block.zero_bytes, 0, bytes - block.zero_bytes);
+  block_bytes = block.bytes;
+  zero_bytes = std::max(block.zero_bytes, bytes);
+  return block.memory;
+}
+
+void release_scratch(void* p, std::size_t block_bytes, std::size_t zero_bytes) noexcept {
   if (!p) return;
   if (block_bytes < large_allocation_bytes) return release_large(p);
-  pool().give(p, block_bytes);
+  pool().give(p, block_bytes, std::min(zero_bytes, block_bytes));
 }
 
 void release_scratch_memory() noexcept { pool().clear(); }

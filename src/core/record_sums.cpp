@@ -7,7 +7,8 @@
 // (x, y, z, number of terms) that a corner updates with one 16-byte load, add and store, the
 // term count riding in the fourth lane as a float (exact to 2^24, above the bound's 2^20 limit).
 // The records are scratch for one vertex range, owned by the task that sums the range, which
-// then finishes it: bound, normalise, store. Each lane adds the same floats in the same face
+// then finishes it: bound, normalise, store, and zero each record again, so that the pool hands
+// the block out next time without clearing it (make_zeroed_buffer). Each lane adds the same floats in the same face
 // order as the 12-byte scatter, so sums and normals are bitwise the same
 // (tests/core/bounded_cancellation_test.cpp).
 #include "record_sums.hpp"
@@ -186,10 +187,12 @@ template <bool Inside>
 auto block_walk(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, const RangeTarget& t) {
   return [&mesh, face_begin, face_end, t](const auto& inside, const auto& other) {
     const std::uint32_t* indices = mesh.indices.data();
-    if constexpr (Inside)
+    if constexpr (Inside) {
+      (void)t;  // every corner is the range's
       inside(indices + 3 * face_begin, face_end - face_begin);
-    else
+    } else {
       for_touching_groups(indices, face_begin, face_end, t.first, t.end, inside, other);
+    }
   };
 }
 
@@ -200,7 +203,7 @@ inline auto listed_walk(const MeshView& mesh, std::span<const FaceSpan> spans) {
     const std::uint32_t* indices = mesh.indices.data();
     for (const FaceSpan& span : spans) {
       if (span.whole)
-        inside(indices + 3 * span.begin, span.end - span.begin);
+        inside(indices + 3 * std::size_t(span.begin), std::size_t(span.end - span.begin));
       else
         for (std::size_t f = span.begin; f < span.end; ++f) other(indices + 3 * f);
     }
@@ -300,9 +303,10 @@ struct RangeResult {
 // open flags as one 4-byte store. Left to the auto-vectoriser, the same loop became 64-record
 // AVX-512 blocks that spilled most of their registers and took a fifth of the call on one thread.
 #if defined(__SSE2__)
-inline BoundCounts finish_four(const Lanes* r, float limit, float* normal, std::uint8_t* open) {
+inline BoundCounts finish_four(Lanes* r, float limit, float* normal, std::uint8_t* open) {
   using Mask = std::int32_t __attribute__((vector_size(16)));
   const auto [x, y, z, k] = transpose(r);
+  r[0] = r[1] = r[2] = r[3] = Lanes{};
   const Lanes sum_length = _mm_sqrt_ps(x * x + y * y + z * z);
   const Lanes most = Lanes{} + float(max_bounded_corners), limits = Lanes{} + limit;
   const Mask none = k == Lanes{};
@@ -351,10 +355,11 @@ inline constexpr Interleave interleave = interleave_indices();
 // half shuffles, the normals interleaved back with six permutes into three 64-byte stores, the
 // open flags one 16-byte store. Measured against four finish_four calls: see docs/normals.md,
 // Sums in 16-byte records.
-inline BoundCounts finish_sixteen(const Lanes* r, float limit, float* normal, std::uint8_t* open) {
-  const float* p = &r[0][0];
+inline BoundCounts finish_sixteen(Lanes* r, float limit, float* normal, std::uint8_t* open) {
+  float* const p = reinterpret_cast<float*>(r);
   const __m512 r0 = _mm512_loadu_ps(p), r1 = _mm512_loadu_ps(p + 16), r2 = _mm512_loadu_ps(p + 32),
                r3 = _mm512_loadu_ps(p + 48);
+  for (std::size_t i = 0; i < 64; i += 16) _mm512_storeu_ps(p + i, _mm512_setzero_ps());
   // xy: x of the 8 records of two registers, then their y; zk likewise.
   const __m512i xy_lanes = _mm512_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28, 1, 5, 9, 13, 17, 21, 25, 29);
   const __m512i zk_lanes = _mm512_setr_epi32(2, 6, 10, 14, 18, 22, 26, 30, 3, 7, 11, 15, 19, 23, 27, 31);
@@ -376,7 +381,7 @@ inline BoundCounts finish_sixteen(const Lanes* r, float limit, float* normal, st
   const __mmask16 open_mask = __mmask16(~decided & ~none);
   const __m512 factor = _mm512_mask_div_ps(_mm512_maskz_mov_ps(open_mask, ones), decided, ones, sum_length);
   const __m512 nx = x * factor, ny = y * factor, nz = z * factor;
-  for (int b = 0; b < 3; ++b) {
+  for (std::size_t b = 0; b < 3; ++b) {
     const __m512 xy = _mm512_permutex2var_ps(nx, _mm512_loadu_si512(interleave.pick[b]), ny);
     _mm512_storeu_ps(normal + 16 * b, _mm512_permutex2var_ps(xy, _mm512_loadu_si512(interleave.place[b]), nz));
   }
@@ -385,11 +390,11 @@ inline BoundCounts finish_sixteen(const Lanes* r, float limit, float* normal, st
 }
 #endif
 
-// out and undecided for the range from its records, with the bound's limit = bound_factor * L:
-// sixteen records at a time where AVX-512 is compiled in, then four, the rest (and every record
-// without SSE2) through store_bounded.
+// out and undecided for the range from its records, with the bound's limit = bound_factor * L,
+// each record zeroed once read: sixteen records at a time where AVX-512 is compiled in, then
+// four, the rest (and every record without SSE2) through store_bounded.
 BoundCounts finish_range(const RangeTarget& target, float limit, Vec3* out, std::uint8_t* undecided) {
-  const Lanes* records = target.records;
+  Lanes* const records = target.records;
   const std::size_t count = target.end - target.first;
   float* normal = &out[target.first].x;
   std::uint8_t* open = undecided + target.first;
@@ -409,19 +414,20 @@ BoundCounts finish_range(const RangeTarget& target, float limit, Vec3* out, std:
 #endif
   for (; n < count; ++n) {
     const Lanes r = records[n];
+    records[n] = Lanes{};
     const BoundStep step = store_bounded(r[0], r[1], r[2], std::uint32_t(r[3]), limit, normal + 3 * n, open + n);
     counts.empty += step.none, counts.undecided += step.open;
   }
   return counts;
 }
 
-// Sums the terms of the corners in the range into its records (zeroed here), then finishes it.
+// Sums the terms of the corners in the range into its records (zero when it starts), then
+// finishes it, leaving them zero again.
 // listed: the range's RangeFaces list, or null (then shared blocks are rescanned).
 template <Weighting W>
 RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float scale, const RangeTarget& target,
                       const std::span<const FaceSpan>* listed, Vec3* out, std::uint8_t* undecided) {
   RangeResult result;
-  std::fill(target.records, target.records + (target.end - target.first), Lanes{});
   const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
   const std::size_t faces = mesh.face_count();
   const bool owns_all = target.first == 0 && target.end == mesh.vertex_count();
@@ -481,13 +487,14 @@ BoundedSums record_sums_by_bound(const MeshView& mesh, const BlockBounds& bounds
   if (listed && !(listed->partition == partition)) listed = nullptr;
   for_partition(partition, [&](std::size_t range, std::uint32_t first, std::uint32_t end) {
     if (first == end) return;
-    const LargeBuffer<Lanes> records = make_large_buffer<Lanes>(end - first);
+    LargeBuffer<Lanes> records = make_zeroed_buffer<Lanes>(end - first);
     const RangeTarget target{records.get(), first, end};
     const std::span<const FaceSpan> faces = listed ? listed->of(range) : std::span<const FaceSpan>();
     const std::span<const FaceSpan>* range_faces = listed ? &faces : nullptr;
     const RangeResult r = dispatch(weighting, [&]<Weighting W>() {
       return sum_range<W>(mesh, bounds, scale, target, range_faces, out.data(), undecided);
     });
+    restored_zero(records);  // finish_range zeroed every record it read
     std::lock_guard lock(mutex);
     sums.degenerate_faces += r.degenerate;
     sums.bound.empty += r.bound.empty;

@@ -2,7 +2,9 @@
 // large_allocation_bytes up, ordinary below; containers built on it behave like std::vector.
 // The scratch pool behind make_large_buffer: a released block is handed out again for requests
 // of half its size up to its size, small blocks bypass it, it frees its oldest blocks beyond
-// scratch_pool_bytes, and release_scratch_memory empties it.
+// scratch_pool_bytes, and release_scratch_memory empties it; zeroed buffers from it are zero, and
+// a block declared zero again on release is not cleared twice.
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <vector>
@@ -110,6 +112,60 @@ TEST(ScratchPool, AReleasedBlockServesRequestsFromHalfItsSizeToItsSize) {
   EXPECT_EQ(scratch_memory_held(), 26 * mb);  // each block back at its own size: 12 + 10 + 4
   release_scratch_memory();
   EXPECT_EQ(scratch_memory_held(), 0u);
+}
+
+// Zeroed buffers are zero, whatever the block held; a block released with restored_zero is
+// trusted (here, a lie about one byte shows it is not cleared again), beyond its known zero
+// prefix it is cleared; plain requests leave such a block to the zeroed ones.
+TEST(ScratchPool, ZeroedBuffersAreZeroAndARestoredBlockIsNotClearedAgain) {
+  release_scratch_memory();
+  constexpr std::size_t mb = std::size_t(1) << 20;
+  const auto all_zero = [](const std::uint8_t* p, std::size_t begin, std::size_t end) {
+    return std::all_of(p + begin, p + end, [](std::uint8_t b) { return b == 0; });
+  };
+  void* block = nullptr;
+  {
+    LargeBuffer<std::uint8_t> dirty = make_large_buffer<std::uint8_t>(10 * mb);
+    std::fill(dirty.get(), dirty.get() + 10 * mb, std::uint8_t(0xab));
+    block = dirty.get();
+  }
+  {
+    LargeBuffer<std::uint8_t> zeroed = make_zeroed_buffer<std::uint8_t>(8 * mb);
+    ASSERT_EQ(static_cast<void*>(zeroed.get()), block);
+    EXPECT_TRUE(all_zero(zeroed.get(), 0, 8 * mb));
+    EXPECT_EQ(zeroed[8 * mb], 0xab);  // beyond the request: not cleared
+    zeroed[100] = 7;
+    restored_zero(zeroed);
+  }
+  {
+    // Another zeroed buffer of a block held by the pool, and a plain one: the plain request
+    // takes the dirty block even though the restored one is smaller.
+    LargeBuffer<std::uint8_t> other = make_large_buffer<std::uint8_t>(12 * mb);
+    std::fill(other.get(), other.get() + 12 * mb, std::uint8_t(0xcd));
+  }
+  EXPECT_EQ(scratch_memory_held(), 22 * mb);
+  {
+    LargeBuffer<std::uint8_t> plain = make_large_buffer<std::uint8_t>(7 * mb);
+    EXPECT_NE(static_cast<void*>(plain.get()), block);
+    LargeBuffer<std::uint8_t> zeroed = make_zeroed_buffer<std::uint8_t>(9 * mb);
+    ASSERT_EQ(static_cast<void*>(zeroed.get()), block);
+    EXPECT_EQ(zeroed[100], 7);                         // trusted: the known 8 MiB are not cleared
+    EXPECT_TRUE(all_zero(zeroed.get(), 101, 9 * mb));  // the next MiB is
+    EXPECT_EQ(zeroed[9 * mb], 0xab);
+  }
+  {
+    // Released without restored_zero: cleared again in full.
+    LargeBuffer<std::uint8_t> zeroed = make_zeroed_buffer<std::uint8_t>(9 * mb);
+    ASSERT_EQ(static_cast<void*>(zeroed.get()), block);
+    EXPECT_TRUE(all_zero(zeroed.get(), 0, 9 * mb));
+  }
+  // Small zeroed buffers bypass the pool and are zero too.
+  {
+    LargeBuffer<float> small = make_zeroed_buffer<float>(1000);
+    EXPECT_TRUE(std::all_of(small.get(), small.get() + 1000, [](float x) { return x == 0; }));
+  }
+  EXPECT_THROW((void)make_zeroed_buffer<Vec3>(std::size_t(-1) / 4), std::bad_array_new_length);
+  release_scratch_memory();
 }
 
 TEST(ScratchPool, SmallBlocksBypassItAndItStaysUnderItsLimit) {

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "normalkit/generate.hpp"
+#include "normalkit/huge_pages.hpp"
 #include "normalkit/normals.hpp"
 #include "normalkit/topology.hpp"
 #include "reference_normals.hpp"
@@ -403,6 +404,49 @@ TEST(Metamorphic, TopologyPathIsThreadCountIndependentToo) {
   with_threads(1, [&] { return nk::vertex_normals(topology, m.positions, a, with(Weighting::Area)); });
   with_threads(7, [&] { return nk::vertex_normals(topology, m.positions, b, with(Weighting::Area)); });
   EXPECT_EQ(first_difference(a, b), a.size());
+}
+
+// ---- earlier calls --------------------------------------------------------------------------------
+
+// A height field on a 513 x 519 grid, two triangles per cell: 266,247 vertices, 7 more than a
+// multiple of 16, so the records of a one-thread call (4.26 MB, pooled scratch) are finished 16
+// at a time, then 4, then 3 one by one (record_sums.cpp).
+Mesh height_field(float phase) {
+  constexpr std::uint32_t nx = 513, ny = 519;
+  Mesh m;
+  for (std::uint32_t j = 0; j < ny; ++j)
+    for (std::uint32_t i = 0; i < nx; ++i) {
+      const float x = float(i) / (nx - 1), y = float(j) / (ny - 1);
+      m.positions.push_back({x, y, 0.1f * std::sin(7 * x + phase) * std::cos(5 * y - phase)});
+    }
+  for (std::uint32_t j = 0; j + 1 < ny; ++j)
+    for (std::uint32_t i = 0; i + 1 < nx; ++i) {
+      const std::uint32_t a = j * nx + i;
+      m.indices.insert(m.indices.end(), {a, a + 1, a + nx + 1, a, a + nx + 1, a + nx});
+    }
+  return m;
+}
+
+// The record sums take their zeroed scratch from the pool without clearing it, because each
+// call zeroes every record again as it finishes it (normalkit/huge_pages.hpp,
+// make_zeroed_buffer): a call after another one on other positions must give what it gives
+// alone, from scratch and over a Topology.
+TEST(Metamorphic, AnEarlierCallLeavesNoTraceInTheNext) {
+  const Mesh first = height_field(0), second = height_field(1);
+  ASSERT_EQ(second.positions.size() % 16, 7u);
+  const nk::Topology topology = nk::Topology::build(second.view());
+  with_threads(1, [&] {
+    nk::release_scratch_memory();
+    const std::vector<Vec3> alone = nk::vertex_normals(second.view(), with(Weighting::Area));
+    EXPECT_GE(nk::scratch_memory_held(), second.positions.size() * 16);  // the records' block came back
+    (void)nk::vertex_normals(first.view(), with(Weighting::Area));
+    EXPECT_EQ(first_difference(nk::vertex_normals(second.view(), with(Weighting::Area)), alone), alone.size());
+    std::vector<Vec3> reused(second.positions.size());
+    for (const Mesh* frame : {&first, &second})
+      nk::vertex_normals(topology, frame->positions, reused, with(Weighting::Area));
+    EXPECT_EQ(first_difference(reused, alone), alone.size());
+    return 0;
+  });
 }
 
 // ---- soup vs indexed, topology reuse, weld ------------------------------------------------------------

@@ -104,6 +104,9 @@ void release_scratch(void* p, std::size_t block_bytes, std::size_t zero_bytes = 
 void release_scratch_memory() noexcept;
 // The bytes the pool holds now.
 std::size_t scratch_memory_held() noexcept;
+// Whether every block the pool holds is zero in the leading bytes it is declared zero in: the
+// promise restored_zero makes, checked byte by byte (for tests).
+bool scratch_zero_claims_hold() noexcept;
 
 struct LargeRelease {
   std::size_t block_bytes = 0;

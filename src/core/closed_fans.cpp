@@ -202,11 +202,9 @@ struct FacePass {
 std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertices, std::uint8_t* grouped,
                      std::vector<std::size_t>& chunk_starts) {
   using States = LargeBuffer<FanState>;
-  tbb::enumerable_thread_specific<States> per_thread([vertices] {
-    States states = make_large_buffer<FanState>(vertices);
-    std::fill(states.get(), states.get() + vertices, FanState{0});
-    return states;
-  });
+  // Zeroed scratch that the verdict below leaves zero again, so a pooled array is not cleared
+  // on the next call (normalkit/huge_pages.hpp, make_zeroed_buffer).
+  tbb::enumerable_thread_specific<States> per_thread([vertices] { return make_zeroed_buffer<FanState>(vertices); });
   const auto run = [&] {
     constexpr std::size_t grain = 256 * CornerBatch::capacity;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, faces, grain), [&](const auto& range) {
@@ -240,12 +238,13 @@ std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertic
         for (std::size_t k = range.begin(); k < range.end(); ++k) {
           const std::size_t begin = k * vertex_chunk, end = std::min(vertices, begin + vertex_chunk);
           for (std::size_t t = 1; t < arrays.size(); ++t) {
-            const FanState* const __restrict other = arrays[t];
-            for (std::size_t v = begin; v < end; ++v) words[v] += other[v];
+            FanState* const __restrict other = arrays[t];
+            for (std::size_t v = begin; v < end; ++v) words[v] += other[v], other[v] = 0;
           }
           std::size_t left = 0, one_fan = 0;
           for (std::size_t v = begin; v < end; ++v) {
             const FanState s = words[v];
+            words[v] = 0;
             // 0: no corners (closed_fans.hpp, step 3).
             const bool group = (s != 0) & (s != one_crossing);
             flags[v] = std::uint8_t(group);
@@ -258,6 +257,7 @@ std::size_t fan_pass(const FacePass& pass, std::size_t faces, std::size_t vertic
         return found;
       },
       std::plus<>());
+  for (States& states : per_thread) restored_zero(states);  // every word was read and zeroed
   std::partial_sum(chunk_starts.begin(), chunk_starts.end(), chunk_starts.begin());
   return fans;
 }

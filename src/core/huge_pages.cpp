@@ -153,6 +153,15 @@ void release_scratch(void* p, std::size_t block_bytes, std::size_t zero_bytes) n
 
 void release_scratch_memory() noexcept { pool().clear(); }
 
+bool scratch_zero_claims_hold() noexcept {
+  ScratchPool& p = pool();
+  std::lock_guard lock(p.mutex);
+  return std::all_of(p.blocks.begin(), p.blocks.end(), [](const Block& b) {
+    const auto* bytes = static_cast<const unsigned char*>(b.memory);
+    return std::all_of(bytes, bytes + b.zero_bytes, [](unsigned char c) { return c == 0; });
+  });
+}
+
 std::size_t scratch_memory_held() noexcept {
   ScratchPool& p = pool();
   std::lock_guard lock(p.mutex);

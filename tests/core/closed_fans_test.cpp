@@ -21,6 +21,7 @@
 #include "../../src/core/one_fan_vertices.hpp"
 #include "normalkit/corners.hpp"
 #include "normalkit/generate.hpp"
+#include "normalkit/huge_pages.hpp"
 #include "normalkit/normals.hpp"
 #include "normalkit/topology.hpp"
 #include "reference_normals.hpp"
@@ -358,6 +359,27 @@ TEST(ClosedFans, ThreadsCombiningTheirWordsGiveTheSameAnswer) {
       first = out;
     else
       EXPECT_TRUE(out == first);
+  }
+}
+
+// The word arrays are zeroed scratch that the verdict leaves zero again (closed_fans.cpp,
+// fan_pass): on a mesh whose arrays are pooled (655,362 vertices, 5.2 MB each), the pool's
+// blocks are zero where declared so after each call, and a second call finds every fan as the
+// first did (words left over would add up to two crossings a vertex, and every vertex would be
+// grouped).
+TEST(ClosedFans, AnEarlierCallLeavesNoTraceInTheWords) {
+  const Mesh m = icosphere(8);
+  std::vector<Vec3> out(m.indices.size()), again(m.indices.size());
+  for (const int threads : {1, 2}) {
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    release_scratch_memory();
+    detail::ClosedFanReport first, second;
+    ASSERT_TRUE(detail::corner_normals_without_topology(m.view(), out, crease(30), &first).has_value());
+    EXPECT_TRUE(scratch_zero_claims_hold()) << threads << " threads";
+    ASSERT_TRUE(detail::corner_normals_without_topology(m.view(), again, crease(30), &second).has_value());
+    EXPECT_EQ(first.grouped, 0u) << threads << " threads";
+    EXPECT_EQ(second.grouped, 0u) << threads << " threads";
+    EXPECT_TRUE(out == again) << threads << " threads";
   }
 }
 

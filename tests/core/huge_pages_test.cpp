@@ -137,6 +137,7 @@ TEST(ScratchPool, ZeroedBuffersAreZeroAndARestoredBlockIsNotClearedAgain) {
     zeroed[100] = 7;
     restored_zero(zeroed);
   }
+  EXPECT_FALSE(scratch_zero_claims_hold());  // the lie is seen
   {
     // Another zeroed buffer of a block held by the pool, and a plain one: the plain request
     // takes the dirty block even though the restored one is smaller.
@@ -159,6 +160,7 @@ TEST(ScratchPool, ZeroedBuffersAreZeroAndARestoredBlockIsNotClearedAgain) {
     ASSERT_EQ(static_cast<void*>(zeroed.get()), block);
     EXPECT_TRUE(all_zero(zeroed.get(), 0, 9 * mb));
   }
+  EXPECT_TRUE(scratch_zero_claims_hold());
   // Small zeroed buffers bypass the pool and are zero too.
   {
     LargeBuffer<float> small = make_zeroed_buffer<float>(1000);

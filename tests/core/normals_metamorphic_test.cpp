@@ -440,6 +440,7 @@ TEST(Metamorphic, AnEarlierCallLeavesNoTraceInTheNext) {
     const std::vector<Vec3> alone = nk::vertex_normals(second.view(), with(Weighting::Area));
     EXPECT_GE(nk::scratch_memory_held(), second.positions.size() * 16);  // the records' block came back
     (void)nk::vertex_normals(first.view(), with(Weighting::Area));
+    EXPECT_TRUE(nk::scratch_zero_claims_hold());
     EXPECT_EQ(first_difference(nk::vertex_normals(second.view(), with(Weighting::Area)), alone), alone.size());
     std::vector<Vec3> reused(second.positions.size());
     for (const Mesh* frame : {&first, &second})

@@ -8,8 +8,8 @@
 // term count riding in the fourth lane as a float (exact to 2^24, above the bound's 2^20 limit).
 // The records are scratch for one vertex range, owned by the task that sums the range, which
 // then finishes it: bound, normalise, store, and zero each record again, so that the pool hands
-// the block out next time without clearing it (make_zeroed_buffer). Each lane adds the same floats in the same face
-// order as the 12-byte scatter, so sums and normals are bitwise the same
+// the block out next time without clearing it (make_zeroed_buffer). Each lane adds the same
+// floats in the same face order as the 12-byte scatter, so sums and normals are bitwise the same
 // (tests/core/bounded_cancellation_test.cpp).
 #include "record_sums.hpp"
 
@@ -300,8 +300,9 @@ struct RangeResult {
 // and k, the factors computed lane-wise with the same operations (so the same floats: vector
 // square root and division round as the scalar ones do, and k is an exact integer in its float),
 // the four scaled sums transposed back and stored as four Vec3s (three 16-byte stores), the four
-// open flags as one 4-byte store. Left to the auto-vectoriser, the same loop became 64-record
-// AVX-512 blocks that spilled most of their registers and took a fifth of the call on one thread.
+// open flags as one 4-byte store, the four records zeroed. Left to the auto-vectoriser, the same
+// loop became 64-record AVX-512 blocks that spilled most of their registers and took a fifth of
+// the call on one thread.
 #if defined(__SSE2__)
 inline BoundCounts finish_four(Lanes* r, float limit, float* normal, std::uint8_t* open) {
   using Mask = std::int32_t __attribute__((vector_size(16)));
@@ -353,8 +354,8 @@ inline constexpr Interleave interleave = interleave_indices();
 // finish_four on sixteen records, in 512-bit registers: the same operations lane by lane (so the
 // same floats), the sixteen records transposed with four two-source permutes and four 256-bit
 // half shuffles, the normals interleaved back with six permutes into three 64-byte stores, the
-// open flags one 16-byte store. Measured against four finish_four calls: see docs/normals.md,
-// Sums in 16-byte records.
+// open flags one 16-byte store, the records zeroed with four 64-byte stores. Measured against
+// four finish_four calls: see docs/normals.md, Sums in 16-byte records.
 inline BoundCounts finish_sixteen(Lanes* r, float limit, float* normal, std::uint8_t* open) {
   float* const p = reinterpret_cast<float*>(r);
   const __m512 r0 = _mm512_loadu_ps(p), r1 = _mm512_loadu_ps(p + 16), r2 = _mm512_loadu_ps(p + 32),

@@ -34,12 +34,11 @@ void list_block_spans(const std::uint32_t* indices, std::size_t face_begin, std:
       continue;
     }
     for (std::size_t f = g; f < g_end; ++f) {
-      int in = 0;
-      for (int k = 0; k < 3; ++k) in += indices[3 * f + k] - first < end - first;
-      if (in == 0)
+      const GroupReach face = group_reach(indices, f, f + 1, first, end);
+      if (face == GroupReach::none)
         open = false;
       else
-        add(f, f + 1, in == 3);
+        add(f, f + 1, face == GroupReach::all);
     }
   }
 }

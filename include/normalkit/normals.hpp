@@ -64,7 +64,9 @@ std::vector<Vec3> vertex_normals(const MeshView& mesh, const NormalOptions& opti
 
 // Recompute for new positions over a topology built once (the per-frame path): no index
 // validation and no adjacency rebuild. positions.size() must equal topology.vertex_count().
-// options.weld is a property of the topology (Topology::build) and is ignored here.
+// options.weld is a property of the topology (Topology::build) and is ignored here. A non-finite
+// coordinate throws nk::Error as from scratch; under area weighting on a triangle mesh the sums
+// have then already begun, and `out` is left zero (docs/normals.md, Topology reuse).
 Diagnostics vertex_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
                            const NormalOptions& options = {});
 

@@ -20,7 +20,7 @@ namespace nk {
 struct CornerCache;
 namespace detail {
 struct RangeFaces;
-struct RangeFacesCache;
+struct FrameCache;
 }  // namespace detail
 
 struct TopologyOptions {
@@ -89,6 +89,17 @@ class Topology {
   // listed: a polygon mesh, one range, or beyond one entry per face. Internal to the normal
   // kernels, whose per-frame vertex sums make the first call.
   const detail::RangeFaces* range_faces() const;
+  // The position scale of the positions this Topology was last given (at build, then by each
+  // per-frame vertex-normal call), 0 for a default-constructed one: the per-frame vertex sums
+  // start from it and confirm it from the positions they read (docs/normals.md, The per-frame
+  // position check). Any value is safe: a wrong one costs a second pass. Thread-safe; copies
+  // share it.
+  // Internal to the normal kernels.
+  float scale_hint() const;
+  void set_scale_hint(float scale) const;
+  // The vertices with no corner, ascending (welded-away vertices among them): worked out on the
+  // first call and kept (thread-safe; copies share them). Internal to the normal kernels.
+  std::span<const std::uint32_t> unused_vertices() const;
 
   // Per vertex, whether its corners form one manifold fan, and its boundary edges: internal to
   // corner normals (src/core/one_fan_vertices.hpp). A property of the indices alone, worked out
@@ -121,7 +132,7 @@ class Topology {
   Indices first_use_offsets_;
   std::vector<std::uint32_t> first_use_block_min_;
   std::vector<std::uint32_t> first_use_block_max_;
-  std::shared_ptr<detail::RangeFacesCache> range_faces_;
+  std::shared_ptr<detail::FrameCache> frame_cache_;
   std::shared_ptr<CornerCache> corner_cache_;
 };
 

@@ -19,25 +19,12 @@ std::string format_vec(const Vec3& p) {
   return "(" + number(p.x) + ", " + number(p.y) + ", " + number(p.z) + ")";
 }
 
-struct Box {
-  float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
-                 std::numeric_limits<float>::infinity()};
-  float hi[3] = {-std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
-                 -std::numeric_limits<float>::infinity()};
-  std::size_t first_bad = std::numeric_limits<std::size_t>::max();
-
-  void join(const Box& other) {
-    for (int i = 0; i < 3; ++i) lo[i] = std::min(lo[i], other.lo[i]), hi[i] = std::max(hi[i], other.hi[i]);
-    first_bad = std::min(first_bad, other.first_bad);
-  }
-};
-
 // Bounds of positions[begin, end), and whether any coordinate there is non-finite. Written for
 // the vectoriser: the coordinates are one flat float array read 48 at a time (16 vertices), each
 // of the 48 lanes keeping its own minimum and maximum (lane j sees coordinate j % 3) and its own
 // "poison" sum of x * 0, which is 0 for finite x and NaN once any x is Inf or NaN. Several times
 // faster than a per-vertex test with a branch (measured: 1.4 ms against 8.6 ms for 2.6 M vertices).
-Box scan_range(std::span<const Vec3> positions, std::size_t begin, std::size_t end) {
+PositionBox scan_range(std::span<const Vec3> positions, std::size_t begin, std::size_t end) {
   constexpr std::size_t lanes = 48;
   const float* x = &positions[begin].x;
   const std::size_t n = 3 * (end - begin);
@@ -60,7 +47,7 @@ Box scan_range(std::span<const Vec3> positions, std::size_t begin, std::size_t e
     lo[j] = std::min(lo[j], x[i]);
     hi[j] = std::max(hi[j], x[i]);
   }
-  Box box;
+  PositionBox box;
   float poisoned = 0;
   for (std::size_t j = 0; j < lanes; ++j) {
     poisoned += poison[j];
@@ -80,20 +67,20 @@ Box scan_range(std::span<const Vec3> positions, std::size_t begin, std::size_t e
   return box;
 }
 
-Box scan(std::span<const Vec3> positions) {
+PositionBox scan(std::span<const Vec3> positions) {
   return tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, positions.size(), 1 << 16), Box{},
-      [&](const tbb::blocked_range<std::size_t>& range, Box box) {
+      tbb::blocked_range<std::size_t>(0, positions.size(), 1 << 16), PositionBox{},
+      [&](const tbb::blocked_range<std::size_t>& range, PositionBox box) {
         box.join(scan_range(positions, range.begin(), range.end()));
         return box;
       },
-      [](Box a, const Box& b) {
+      [](PositionBox a, const PositionBox& b) {
         a.join(b);
         return a;
       });
 }
 
-float scale_for(const Box& box) {
+float scale_for(const PositionBox& box) {
   float extent = 0;
   for (int i = 0; i < 3; ++i) extent = std::max(extent, box.hi[i] - box.lo[i]);
   // hi - lo can overflow to Inf for coordinates near float max; halve first in that case.
@@ -109,6 +96,21 @@ float scale_for(const Box& box) {
 }
 
 }  // namespace
+
+void PositionBox::join(const PositionBox& other) {
+  for (int i = 0; i < 3; ++i) lo[i] = std::min(lo[i], other.lo[i]), hi[i] = std::max(hi[i], other.hi[i]);
+  first_bad = std::min(first_bad, other.first_bad);
+}
+
+void PositionBox::add(std::size_t vertex, const Vec3& p) {
+  const float c[3] = {p.x, p.y, p.z};
+  for (int i = 0; i < 3; ++i) {
+    lo[i] = std::min(lo[i], c[i]), hi[i] = std::max(hi[i], c[i]);
+    if (!std::isfinite(c[i])) first_bad = std::min(first_bad, vertex);  // min and max pass NaN by
+  }
+}
+
+float box_scale(const PositionBox& box) { return scale_for(box); }
 
 float position_scale(std::span<const Vec3> positions) { return scale_for(scan(positions)); }
 
@@ -132,8 +134,8 @@ void check_corner_count(const MeshView& mesh) {
 float check_positions(std::span<const Vec3> positions) {
   if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
     throw Error("mesh has " + std::to_string(positions.size()) + " vertices; at most 4294967294 are supported");
-  const Box box = scan(positions);
-  if (box.first_bad != std::numeric_limits<std::size_t>::max())
+  const PositionBox box = scan(positions);
+  if (box.first_bad != PositionBox::none)
     throw Error("vertex " + std::to_string(box.first_bad) + " has a non-finite coordinate " +
                 format_vec(positions[box.first_bad]));
   return scale_for(box);

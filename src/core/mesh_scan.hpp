@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -45,6 +46,23 @@ void check_position_count(std::size_t positions, std::size_t vertices);
 
 // Throws nk::Error for the first non-finite coordinate; returns position_scale.
 float check_positions(std::span<const Vec3> positions);
+
+// What check_positions learns of positions: their bounding box and the first vertex with a
+// non-finite coordinate (when known: record_sums_by_bound's box does not say). Boxes of parts
+// join into the box of the whole.
+struct PositionBox {
+  static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+  float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+                 std::numeric_limits<float>::infinity()};
+  float hi[3] = {-std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+                 -std::numeric_limits<float>::infinity()};
+  std::size_t first_bad = none;
+  void join(const PositionBox& other);
+  void add(std::size_t vertex, const Vec3& p);
+};
+
+// The scale check_positions returns for positions whose box is `box` (position_scale).
+float box_scale(const PositionBox& box);
 
 // Throws nk::Error for bad face offsets (first != 0, face with < 3 corners, last != size) or an
 // index count that is not a multiple of 3 for a triangle mesh.

@@ -11,6 +11,7 @@
 // order: the same terms in the same order for every vertex, so the same bits.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <mutex>
 #include <span>
@@ -51,10 +52,14 @@ struct RangeFaces {
 RangeFaces list_range_faces(const MeshView& mesh, const BlockBounds& bounds, const VertexPartition& partition,
                             std::size_t max_spans);
 
-// What a Topology keeps of them (Topology::range_faces): listed once, on the first call.
-struct RangeFacesCache {
-  std::once_flag once;
+// What a Topology keeps for its per-frame vertex sums: the lists (Topology::range_faces) and
+// the vertices no face uses (Topology::unused_vertices), each made once, on the first call, and
+// the scale of the positions last given (Topology::scale_hint).
+struct FrameCache {
+  std::once_flag once, unused_once;
   RangeFaces listed;
+  std::vector<std::uint32_t> unused;
+  std::atomic<float> scale{0};
 };
 
 }  // namespace nk::detail

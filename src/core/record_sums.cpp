@@ -99,6 +99,20 @@ inline PairLanes cross_pair(PairLanes e1, PairLanes e2) {
 }
 #endif
 
+// The lane-wise smallest and largest coordinates of the positions the area terms read, when the
+// sums keep them (record_sums_by_bound's `used`). Lane 3 is not a coordinate.
+struct Extent {
+  Lanes lo = Lanes{} + __builtin_inff(), hi = Lanes{} - __builtin_inff();
+};
+
+#if defined(__SSE__)
+inline Lanes lanes_min(Lanes a, Lanes b) { return _mm_min_ps(a, b); }
+inline Lanes lanes_max(Lanes a, Lanes b) { return _mm_max_ps(a, b); }
+#else
+inline Lanes lanes_min(Lanes a, Lanes b) { return b < a ? b : a; }
+inline Lanes lanes_max(Lanes a, Lanes b) { return a < b ? b : a; }
+#endif
+
 // The area terms of the faces walk(inside, other) visits (for faces with a corner in the range,
 // in face order: inside(v, n) for runs of n faces known to lie in it whole, other(v), whose
 // corners are tested, for the rest, v a face's three indices) added into the range's records;
@@ -108,10 +122,12 @@ inline PairLanes cross_pair(PairLanes e1, PairLanes e2) {
 // Where AVX is compiled in, the faces of a run go two at a time through 256-bit registers
 // (add_pair): each half does what add does for its face, lane by lane, and the six corners add in
 // face order, so the sums are bitwise those of one face at a time, with 36 instructions per face
-// instead of 40 (docs/normals.md, Sums in 16-byte records).
-template <bool Guarded, typename Walk>
+// instead of 40 (docs/normals.md, Sums in 16-byte records). KeepsExtent: extent also keeps the
+// smallest and largest coordinates of every position read (docs/normals.md, The per-frame
+// position check).
+template <bool Guarded, bool KeepsExtent, typename Walk>
 void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const RangeTarget& target, Lanes& squares_max,
-                    std::size_t& degenerate) {
+                    std::size_t& degenerate, Extent& extent) {
   const Vec3* positions = mesh.positions.data();
   const std::uint32_t last = std::uint32_t(mesh.vertex_count() - 1);
   auto position = [&](std::uint32_t v) {
@@ -121,9 +137,14 @@ void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const R
   const Lanes one_term{0, 0, 0, 1};
   Lanes largest = squares_max;  // a local copy stays in registers: stores to records cannot alias it
   const RangeTarget t = target;
+  Lanes lo = extent.lo, hi = extent.hi;
   const auto add = [&]<Corners K>(const std::uint32_t* v) {
-    const Lanes p0 = position(v[0]);
-    const Lanes normal = cross_lanes((position(v[1]) - p0) * scale, (position(v[2]) - p0) * scale);
+    const Lanes p0 = position(v[0]), p1 = position(v[1]), p2 = position(v[2]);
+    if constexpr (KeepsExtent) {
+      lo = lanes_min(lo, lanes_min(p0, lanes_min(p1, p2)));
+      hi = lanes_max(hi, lanes_max(p0, lanes_max(p1, p2)));
+    }
+    const Lanes normal = cross_lanes((p1 - p0) * scale, (p2 - p0) * scale);
     const Lanes squares = normal * normal;
     if (!any_positive_xyz(squares)) {
       if (t.owns(v[0])) ++degenerate;  // counted once, by the owner of corner 0
@@ -138,14 +159,19 @@ void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const R
   // Faces v[0..2] and v[3..5], every corner in the range. A degenerate face's squares are zero,
   // so taking the largest of them changes nothing.
   PairLanes largest_pair = pair_of(largest, largest);
+  PairLanes lo_pair = pair_of(lo, lo), hi_pair = pair_of(hi, hi);
   const PairLanes scale_pair = PairLanes{} + scale;
   const PairLanes one_pair{0, 0, 0, 1, 0, 0, 0, 1};
   const auto add_pair = [&](const std::uint32_t* v) {
     const auto pair_position = [&](int k) {
       return PairLanes(_mm256_insertf128_ps(_mm256_castps128_ps256(position(v[k])), position(v[3 + k]), 1));
     };
-    const PairLanes p0 = pair_position(0);
-    const PairLanes normal = cross_pair((pair_position(1) - p0) * scale_pair, (pair_position(2) - p0) * scale_pair);
+    const PairLanes p0 = pair_position(0), p1 = pair_position(1), p2 = pair_position(2);
+    if constexpr (KeepsExtent) {
+      lo_pair = _mm256_min_ps(lo_pair, _mm256_min_ps(p0, _mm256_min_ps(p1, p2)));
+      hi_pair = _mm256_max_ps(hi_pair, _mm256_max_ps(p0, _mm256_max_ps(p1, p2)));
+    }
+    const PairLanes normal = cross_pair((p1 - p0) * scale_pair, (p2 - p0) * scale_pair);
     const PairLanes squares = normal * normal;
     const int positive = _mm256_movemask_ps(_mm256_cmp_ps(squares, PairLanes{}, _CMP_GT_OQ));
     largest_pair = squares > largest_pair ? squares : largest_pair;
@@ -177,8 +203,11 @@ void add_area_terms(const MeshView& mesh, const Walk& walk, float scale, const R
   const Lanes low = low_of(largest_pair), high = high_of(largest_pair);
   largest = low > largest ? low : largest;
   largest = high > largest ? high : largest;
+  lo = lanes_min(lo, lanes_min(low_of(lo_pair), high_of(lo_pair)));
+  hi = lanes_max(hi, lanes_max(low_of(hi_pair), high_of(hi_pair)));
 #endif
   squares_max = largest;
+  extent.lo = lo, extent.hi = hi;
 }
 
 // The faces of [face_begin, face_end) with a corner in the range: when Inside, all of them;
@@ -292,6 +321,7 @@ void add_batched_listed(const MeshView& mesh, std::span<const FaceSpan> spans, b
 // ---- One vertex range -----------------------------------------------------------------------
 
 struct RangeResult {
+  PositionBox used;
   std::size_t degenerate = 0;
   BoundCounts bound;
 };
@@ -425,7 +455,8 @@ BoundCounts finish_range(const RangeTarget& target, float limit, Vec3* out, std:
 // Sums the terms of the corners in the range into its records (zero when it starts), then
 // finishes it, leaving them zero again.
 // listed: the range's RangeFaces list, or null (then shared blocks are rescanned).
-template <Weighting W>
+// KeepsExtent (area weighting only): result.used is the box of the positions its faces read.
+template <Weighting W, bool KeepsExtent>
 RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float scale, const RangeTarget& target,
                       const std::span<const FaceSpan>* listed, Vec3* out, std::uint8_t* undecided) {
   RangeResult result;
@@ -433,6 +464,7 @@ RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float sca
   const std::size_t faces = mesh.face_count();
   const bool owns_all = target.first == 0 && target.end == mesh.vertex_count();
   Lanes squares_max{};
+  Extent extent;
   float largest = 0;
   TriangleBatch batch;
   const FaceSpan* next_listed = listed ? listed->data() : nullptr;
@@ -450,9 +482,11 @@ RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float sca
       if constexpr (W != Weighting::Area)
         add_batched_listed<W>(mesh, block_faces, guarded, scale, target, batch, largest, result.degenerate);
       else if (guarded)
-        add_area_terms<true>(mesh, listed_walk(mesh, block_faces), scale, target, squares_max, result.degenerate);
+        add_area_terms<true, KeepsExtent>(mesh, listed_walk(mesh, block_faces), scale, target, squares_max,
+                                          result.degenerate, extent);
       else
-        add_area_terms<false>(mesh, listed_walk(mesh, block_faces), scale, target, squares_max, result.degenerate);
+        add_area_terms<false, KeepsExtent>(mesh, listed_walk(mesh, block_faces), scale, target, squares_max,
+                                           result.degenerate, extent);
       continue;
     }
     if constexpr (W != Weighting::Area) {
@@ -463,16 +497,18 @@ RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float sca
         add_batched_block<W, false>(mesh, face_begin, face_end, guarded, scale, target, batch, largest,
                                     result.degenerate);
     } else if (guarded)
-      add_area_terms<true>(mesh, block_walk<false>(mesh, face_begin, face_end, target), scale, target, squares_max,
-                           result.degenerate);
+      add_area_terms<true, KeepsExtent>(mesh, block_walk<false>(mesh, face_begin, face_end, target), scale, target,
+                                        squares_max, result.degenerate, extent);
     else if (inside)
-      add_area_terms<false>(mesh, block_walk<true>(mesh, face_begin, face_end, target), scale, target, squares_max,
-                            result.degenerate);
+      add_area_terms<false, KeepsExtent>(mesh, block_walk<true>(mesh, face_begin, face_end, target), scale, target,
+                                         squares_max, result.degenerate, extent);
     else
-      add_area_terms<false>(mesh, block_walk<false>(mesh, face_begin, face_end, target), scale, target, squares_max,
-                            result.degenerate);
+      add_area_terms<false, KeepsExtent>(mesh, block_walk<false>(mesh, face_begin, face_end, target), scale, target,
+                                         squares_max, result.degenerate, extent);
   }
   if constexpr (W == Weighting::Area) largest = longest_area_term(squares_max);
+  if constexpr (KeepsExtent)
+    for (int i = 0; i < 3; ++i) result.used.lo[i] = extent.lo[i], result.used.hi[i] = extent.hi[i];
   result.bound = finish_range(target, bound_factor * largest, out, undecided);
   return result;
 }
@@ -480,7 +516,8 @@ RangeResult sum_range(const MeshView& mesh, const BlockBounds& bounds, float sca
 }  // namespace
 
 BoundedSums record_sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
-                                 std::span<Vec3> out, std::uint8_t* undecided, const RangeFaces* listed) {
+                                 std::span<Vec3> out, std::uint8_t* undecided, const RangeFaces* listed,
+                                 PositionBox* used) {
   BoundedSums sums;
   std::mutex mutex;
   const VertexPartition partition = vertex_partition(mesh.vertex_count(), mesh.face_count(), bounds);
@@ -493,10 +530,13 @@ BoundedSums record_sums_by_bound(const MeshView& mesh, const BlockBounds& bounds
     const std::span<const FaceSpan> faces = listed ? listed->of(range) : std::span<const FaceSpan>();
     const std::span<const FaceSpan>* range_faces = listed ? &faces : nullptr;
     const RangeResult r = dispatch(weighting, [&]<Weighting W>() {
-      return sum_range<W>(mesh, bounds, scale, target, range_faces, out.data(), undecided);
+      if constexpr (W == Weighting::Area)
+        if (used) return sum_range<W, true>(mesh, bounds, scale, target, range_faces, out.data(), undecided);
+      return sum_range<W, false>(mesh, bounds, scale, target, range_faces, out.data(), undecided);
     });
     restored_zero(records);  // finish_range zeroed every record it read
     std::lock_guard lock(mutex);
+    if (used) used->join(r.used);
     sums.degenerate_faces += r.degenerate;
     sums.bound.empty += r.bound.empty;
     sums.bound.undecided += r.bound.undecided;

@@ -69,14 +69,15 @@ Topology Topology::build_borrowing(const MeshView& input, const TopologyOptions&
 }
 
 Topology Topology::build_from(const MeshView& input, const TopologyOptions& options, bool borrow) {
-  detail::check_positions(input.positions);
+  const float scale = detail::check_positions(input.positions);
   detail::check_faces(input);
   detail::BlockBounds bounds = detail::check_indices(input);
   detail::check_corner_count(input);
 
   Topology topology;
   topology.corner_cache_ = std::make_shared<CornerCache>();
-  topology.range_faces_ = std::make_shared<detail::RangeFacesCache>();
+  topology.frame_cache_ = std::make_shared<detail::FrameCache>();
+  topology.set_scale_hint(scale);
   topology.vertex_count_ = input.vertex_count();
   topology.face_offsets_.assign(input.face_offsets.begin(), input.face_offsets.end());
   if (borrow)
@@ -133,21 +134,36 @@ Topology Topology::build_from(const MeshView& input, const TopologyOptions& opti
 }
 
 const detail::RangeFaces* Topology::range_faces() const {
-  if (!range_faces_ || !face_offsets_.empty()) return nullptr;  // default-constructed, or polygons
+  if (!frame_cache_ || !face_offsets_.empty()) return nullptr;  // default-constructed, or polygons
   // Isolated, as fan_shapes below: a thread waiting inside the parallel listing must not take
   // up another task of its caller's that could call this again and block on its own once_flag.
-  std::call_once(range_faces_->once, [&] {
+  std::call_once(frame_cache_->once, [&] {
     tbb::this_task_arena::isolate([&] {
       const bool renumbered = !first_use_order_.empty();
       const MeshView summed{{}, renumbered ? std::span<const std::uint32_t>(first_use_indices_) : indices(), {}};
       const detail::BlockBounds bounds = renumbered ? detail::block_bounds(first_use_block_min_, first_use_block_max_)
                                                     : detail::block_bounds(block_min_, block_max_);
       // Capped at one span (12 bytes) per three faces, a third of what the index copy takes.
-      range_faces_->listed = detail::list_range_faces(
+      frame_cache_->listed = detail::list_range_faces(
           summed, bounds, detail::vertex_partition(vertex_count_, face_count(), bounds), face_count() / 3);
     });
   });
-  return range_faces_->listed.ranges() > 0 ? &range_faces_->listed : nullptr;
+  return frame_cache_->listed.ranges() > 0 ? &frame_cache_->listed : nullptr;
+}
+
+float Topology::scale_hint() const { return frame_cache_ ? frame_cache_->scale.load(std::memory_order_relaxed) : 0; }
+
+void Topology::set_scale_hint(float scale) const {
+  if (frame_cache_) frame_cache_->scale.store(scale, std::memory_order_relaxed);
+}
+
+std::span<const std::uint32_t> Topology::unused_vertices() const {
+  if (!frame_cache_) return {};
+  std::call_once(frame_cache_->unused_once, [&] {
+    for (std::uint32_t v = 0; v < vertex_count_; ++v)
+      if (corner_offsets_[v] == corner_offsets_[v + 1]) frame_cache_->unused.push_back(v);
+  });
+  return frame_cache_->unused;
 }
 
 std::span<const std::uint8_t> Topology::fan_shapes() const {

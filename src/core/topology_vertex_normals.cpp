@@ -7,6 +7,8 @@
 // with the scatter's own term function, and take the from-scratch decision: the result is
 // bitwise that of nk::vertex_normals. When more than a quarter of the vertices stay undecided
 // (term lengths spread over four orders of magnitude) the sums are redone with their lengths.
+#include <algorithm>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,26 +45,54 @@ float exact_magnitude(const Topology& topology, const MeshView& mesh, Weighting 
   return total;
 }
 
+// The scale of the per-frame positions (per_frame_normals), from the box of the positions the
+// sums read (used) and of the vertices no face uses: that box is the box of every position,
+// unless one is not finite. Each face with an Inf or NaN among its corners has
+// a vector whose components come out Inf, NaN or zero, so it is degenerate or leaves the vertices
+// it adds to undecided (their sums are not finite, or the range's longest term is infinite), and
+// then the positions are checked as check_positions does. That throws nk::Error for the first bad
+// one, with out zeroed: the sums have read it.
+float scale_after_sums(const Topology& topology, std::span<const Vec3> positions, PositionBox used,
+                       const BoundedSums& sums, std::span<Vec3> out) {
+  for (const std::uint32_t v : topology.unused_vertices()) used.add(v, positions[v]);
+  if (used.first_bad == PositionBox::none && sums.degenerate_faces == 0 && sums.bound.undecided == 0)
+    return box_scale(used);
+  try {
+    return check_positions(positions);
+  } catch (const Error&) {
+    std::fill(out.begin(), out.end(), Vec3{});
+    throw;
+  }
+}
+
+enum class Summed { normalised, too_many_undecided, other_scale };
+
 // The sums of `summed` (the Topology's mesh `mesh`, or its renumbered copy with vertex_of(n)
 // the Topology vertex of n; its vertex n has offsets[n + 1] - offsets[n] corners) into out,
 // normalised by the bound of bounded_sums.hpp, and the undecided vertices with their exact
-// length sums, as finish_vertex_normals would. Returns false, with out unusable, when too many
-// are undecided.
+// length sums, as finish_vertex_normals would. With out unusable when too many are undecided,
+// or when the positions are unchecked (checked given: a triangle mesh's, area weighting; it
+// receives their scale) and `scale`, a guess, is not theirs.
 template <typename VertexOf>
-bool bounded_sums(const Topology& topology, const MeshView& mesh, const MeshView& summed, const BlockBounds& bounds,
-                  const std::uint32_t* offsets, const VertexOf& vertex_of, Weighting weighting, float scale,
-                  std::span<Vec3> out, Diagnostics& diagnostics, BoundReport& report) {
+Summed bounded_sums(const Topology& topology, const MeshView& mesh, const MeshView& summed, const BlockBounds& bounds,
+                    const std::uint32_t* offsets, const VertexOf& vertex_of, Weighting weighting, float scale,
+                    std::span<Vec3> out, Diagnostics& diagnostics, BoundReport& report, float* checked) {
   const std::size_t count = out.size();
   const LargeBuffer<std::uint8_t> undecided = make_large_buffer<std::uint8_t>(count);
-  const BoundedSums sums =
-      sums_by_bound(summed, bounds, weighting, scale, out, undecided.get(), offsets, topology.range_faces());
+  PositionBox used;
+  const BoundedSums sums = sums_by_bound(summed, bounds, weighting, scale, out, undecided.get(), offsets,
+                                         topology.range_faces(), checked ? &used : nullptr);
+  if (checked) {
+    *checked = scale_after_sums(topology, summed.positions, used, sums, out);
+    if (*checked != scale) return Summed::other_scale;
+  }
   diagnostics.degenerate_faces = sums.degenerate_faces;
   const BoundCounts first = sums.bound;
   report.undecided = first.undecided;
-  if (first.undecided > count / undecided_share) return false;
+  if (first.undecided > count / undecided_share) return Summed::too_many_undecided;
   diagnostics.isolated_vertices = first.empty;
   diagnostics.cancelled_vertices = 0;
-  if (first.undecided == 0) return true;
+  if (first.undecided == 0) return Summed::normalised;
 
   decide_undecided(
       summed, weighting, scale, out, undecided.get(),
@@ -70,36 +100,45 @@ bool bounded_sums(const Topology& topology, const MeshView& mesh, const MeshView
         return exact_magnitude(topology, mesh, weighting, scale, std::uint32_t(vertex_of(n)), weights);
       },
       diagnostics);
-  return true;
+  return Summed::normalised;
 }
 
 // Vertex normals of the Topology's mesh `mesh` summed over `summed` (the same mesh, or its
-// renumbered copy with vertex_of mapping back), into out in summed's numbering.
+// renumbered copy with vertex_of mapping back), into out in summed's numbering; none when the
+// positions were unchecked (checked given) and have another scale.
 template <typename VertexOf>
-Diagnostics bounded_normals(const Topology& topology, const MeshView& mesh, const MeshView& summed,
-                            const BlockBounds& bounds, const std::uint32_t* offsets, const VertexOf& vertex_of,
-                            Weighting weighting, float scale, std::span<Vec3> out, BoundReport& report) {
+std::optional<Diagnostics> bounded_normals(const Topology& topology, const MeshView& mesh, const MeshView& summed,
+                                           const BlockBounds& bounds, const std::uint32_t* offsets,
+                                           const VertexOf& vertex_of, Weighting weighting, float scale,
+                                           std::span<Vec3> out, BoundReport& report, float* checked) {
   Diagnostics diagnostics;
-  if (bounded_sums(topology, mesh, summed, bounds, offsets, vertex_of, weighting, scale, out, diagnostics, report))
-    return diagnostics;
+  switch (bounded_sums(topology, mesh, summed, bounds, offsets, vertex_of, weighting, scale, out, diagnostics, report,
+                       checked)) {
+    case Summed::normalised: return diagnostics;
+    case Summed::other_scale: return std::nullopt;
+    case Summed::too_many_undecided: break;
+  }
   report.redone = true;
   return normals_with_lengths(summed, bounds, weighting, scale, out);
 }
 
-}  // namespace
-
-Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const Vec3> positions, float scale,
-                                      std::span<Vec3> out, const NormalOptions& options, BoundReport* report) {
+// vertex_normals_of_checked, or with checked (for a triangle mesh in the Topology's own
+// numbering, area weighting) the positions unchecked, scale a guess, and none when it was wrong
+// (*checked then holds their scale).
+std::optional<Diagnostics> normals_over(const Topology& topology, std::span<const Vec3> positions, float scale,
+                                        std::span<Vec3> out, const NormalOptions& options, BoundReport* report,
+                                        float* checked) {
   BoundReport unreported;
   BoundReport& r = report ? *report : unreported;
   const MeshView mesh = topology.view(positions);
   const Weighting weighting = options.weighting;
-  Diagnostics diagnostics;
+  std::optional<Diagnostics> diagnostics;
   if (topology.first_use_order().empty()) {
     const BlockBounds bounds = block_bounds(topology.block_min_vertex(), topology.block_max_vertex());
     auto same = [](std::size_t n) { return n; };
-    diagnostics =
-        bounded_normals(topology, mesh, mesh, bounds, topology.corner_offsets().data(), same, weighting, scale, out, r);
+    diagnostics = bounded_normals(topology, mesh, mesh, bounds, topology.corner_offsets().data(), same, weighting,
+                                  scale, out, r, checked);
+    if (!diagnostics) return std::nullopt;
   } else {
     const std::span<const std::uint32_t> order = topology.first_use_order();
     auto original = [order](std::size_t n) { return std::size_t(order[n]); };
@@ -107,17 +146,45 @@ Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const 
         mesh, order, topology.first_use_indices(),
         block_bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex()), out,
         [&](const MeshView& summed, const BlockBounds& bounds, std::span<Vec3> o) {
-          return bounded_normals(topology, mesh, summed, bounds, topology.first_use_corner_offsets().data(), original,
-                                 weighting, scale, o, r);
+          return *bounded_normals(topology, mesh, summed, bounds, topology.first_use_corner_offsets().data(), original,
+                                  weighting, scale, o, r, nullptr);
         });
   }
   if (topology.welded()) {
     const auto canonical = topology.canonical();
     for (std::size_t v = 0; v < out.size(); ++v) out[v] = out[canonical[v]];
-    diagnostics.isolated_vertices -= topology.welded_vertices();
-    diagnostics.welded_vertices = topology.welded_vertices();
+    diagnostics->isolated_vertices -= topology.welded_vertices();
+    diagnostics->welded_vertices = topology.welded_vertices();
   }
   return diagnostics;
+}
+
+}  // namespace
+
+// A per-frame call checks its positions as check_positions does. But for area weighting on a
+// triangle mesh in its own numbering, the sums keep the box of the positions they read, and start
+// with the scale of the Topology's last positions: when these turn out to have another scale, the
+// sums are made again with theirs. That saves the separate pass over the positions, ~0.6 ms of
+// 6.8 on the 5.2 M sphere (docs/normals.md, Topology reuse). Same result, same error, but out is
+// zeroed when it throws.
+Diagnostics per_frame_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
+                              const NormalOptions& options) {
+  const float hint = topology.scale_hint();
+  float scale = 0;
+  if (hint > 0 && options.weighting == Weighting::Area && topology.face_offsets().empty() &&
+      topology.first_use_order().empty()) {
+    if (std::optional<Diagnostics> diagnostics = normals_over(topology, positions, hint, out, options, nullptr, &scale))
+      return *diagnostics;
+  } else {
+    scale = check_positions(positions);
+  }
+  if (scale != hint) topology.set_scale_hint(scale);
+  return *normals_over(topology, positions, scale, out, options, nullptr, nullptr);
+}
+
+Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const Vec3> positions, float scale,
+                                      std::span<Vec3> out, const NormalOptions& options, BoundReport* report) {
+  return *normals_over(topology, positions, scale, out, options, report, nullptr);
 }
 
 }  // namespace nk::detail
@@ -128,8 +195,7 @@ Diagnostics vertex_normals(const Topology& topology, std::span<const Vec3> posit
                            const NormalOptions& options) {
   detail::check_position_count(positions.size(), topology.vertex_count());
   detail::check_output_size(out.size(), topology.vertex_count(), "vertices");
-  Diagnostics diagnostics =
-      detail::vertex_normals_of_checked(topology, positions, detail::check_positions(positions), out, options);
+  Diagnostics diagnostics = detail::per_frame_normals(topology, positions, out, options);
   detail::enforce_strict(options, diagnostics);
   return diagnostics;
 }

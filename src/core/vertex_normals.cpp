@@ -11,6 +11,7 @@
 // with lengths (the reference, and the rare redo), triangle terms 64 faces at a time in SIMD
 // (triangle_batch.hpp) for the weightings where that pays, one face at a time for Area and
 // Uniform.
+#include <cassert>
 #include <cmath>
 #include <mutex>
 #include <string>
@@ -321,8 +322,9 @@ void exact_lengths(const MeshView& mesh, const BlockBounds& bounds, Weighting we
 
 BoundedSums sums_by_bound(const MeshView& mesh, const BlockBounds& bounds, Weighting weighting, float scale,
                           std::span<Vec3> out, std::uint8_t* undecided, const std::uint32_t* corner_offsets,
-                          const RangeFaces* listed) {
-  if (mesh.triangles_only()) return record_sums_by_bound(mesh, bounds, weighting, scale, out, undecided, listed);
+                          const RangeFaces* listed, PositionBox* used) {
+  if (mesh.triangles_only()) return record_sums_by_bound(mesh, bounds, weighting, scale, out, undecided, listed, used);
+  assert(!used);
   if (corner_offsets) {
     const SumResult sums = accumulate_vertex_sums(mesh, bounds, weighting, scale, out, {});
     return {sums.degenerate_faces,

@@ -69,4 +69,9 @@ Diagnostics normals_with_counts(const MeshView& mesh, const BlockBounds& bounds,
 Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const Vec3> positions, float scale,
                                       std::span<Vec3> out, const NormalOptions& options, BoundReport* report = nullptr);
 
+// vertex_normals over a Topology for positions of the right size, not checked otherwise: what
+// nk::vertex_normals(topology, ...) does but for options.strict (topology_vertex_normals.cpp).
+Diagnostics per_frame_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
+                              const NormalOptions& options);
+
 }  // namespace nk::detail

@@ -134,17 +134,19 @@ CornerDiagnostics corner_pass(const Topology& topology, std::span<const Vec3> po
                               const CornerOptions& options, std::span<Vec3> normals,
                               std::span<std::uint32_t> fan_of_corner, bool shortcut) {
   check_position_count(positions.size(), topology.vertex_count());
-  const float scale = check_positions(positions);
   const SharpRules rules = prepare_sharp_rules(options.sharp, topology);
   FanCounts counts;
-  if (shortcut && one_fan_shortcut_applies(rules)) {
+  if (shortcut && one_fan_shortcut_applies(rules) && topology.vertex_count() > 0) {
     // Most vertices are one fan: they get their vertex normal without grouping
-    // (one_fan_vertices.hpp); the grouping decides the rest.
+    // (one_fan_vertices.hpp); the grouping decides the rest. The vertex normals check the
+    // positions (per_frame_normals: under area weighting while they sum) and give their scale.
+    float scale = 0;
     const OneFanResult done = one_fan_shortcut(topology, positions, scale, weighting, rules, normals, fan_of_corner);
     counts = group_vertices(topology, positions, weighting, scale, rules, normals, fan_of_corner, false, done.grouped);
     counts.fans += done.fans;
     counts.edges.boundary += done.boundary_edges;
   } else {
+    const float scale = check_positions(positions);
     counts = group_vertices(topology, positions, weighting, scale, rules, normals, fan_of_corner, true, {});
   }
   return corner_diagnostics(counts, rules, topology.welded_vertices(), options.strict);

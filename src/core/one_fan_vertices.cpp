@@ -329,7 +329,7 @@ bool one_fan_shortcut_applies(const SharpRules& rules) {
   return !rules.crease || crease_radians(rules) >= min_crease_radians;
 }
 
-OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> positions, float scale,
+OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> positions, float& scale,
                               Weighting weighting, const SharpRules& rules, std::span<Vec3> normals,
                               std::span<std::uint32_t> fan_of_corner) {
   const std::size_t vertices = topology.vertex_count(), faces = topology.face_count();
@@ -357,7 +357,7 @@ OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> po
   if (!rules.smoothing_groups.empty()) mark_group_changes(topology, rules.smoothing_groups, grouped);
 
   // The axis of each vertex's cone is its vertex normal, which is also what its corners get.
-  vertex_normals_of_checked(topology, positions, scale, std::span<Vec3>(axis, vertices), {.weighting = weighting});
+  per_frame_normals(topology, positions, std::span<Vec3>(axis, vertices), {.weighting = weighting}, &scale);
 
   const FacePass pass{topology.view(positions),
                       scale,

@@ -70,8 +70,9 @@ float one_fan_cone_cos(const SharpRules& rules);
 // Writes every corner as if its vertex were one fan: the vertex normal into `normals` and the
 // vertex's first corner into `fan_of_corner` (either may be empty), and returns the vertices
 // for which that is not certain (see the top of this file); their corners must be overwritten
-// by the grouping. `scale` is check_positions(positions).
-OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> positions, float scale,
+// by the grouping. The positions are checked by the vertex normals (per_frame_normals), and
+// `scale` receives their scale, check_positions(positions).
+OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> positions, float& scale,
                               Weighting weighting, const SharpRules& rules, std::span<Vec3> normals,
                               std::span<std::uint32_t> fan_of_corner);
 

@@ -168,18 +168,20 @@ std::optional<Diagnostics> normals_over(const Topology& topology, std::span<cons
 // 6.8 on the 5.2 M sphere (docs/normals.md, Topology reuse). Same result, same error, but out is
 // zeroed when it throws.
 Diagnostics per_frame_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
-                              const NormalOptions& options) {
+                              const NormalOptions& options, float* scale) {
   const float hint = topology.scale_hint();
-  float scale = 0;
+  float checked = 0;
   if (hint > 0 && options.weighting == Weighting::Area && topology.face_offsets().empty() &&
       topology.first_use_order().empty()) {
-    if (std::optional<Diagnostics> diagnostics = normals_over(topology, positions, hint, out, options, nullptr, &scale))
-      return *diagnostics;
+    std::optional<Diagnostics> diagnostics = normals_over(topology, positions, hint, out, options, nullptr, &checked);
+    if (scale) *scale = checked;
+    if (diagnostics) return *diagnostics;
   } else {
-    scale = check_positions(positions);
+    checked = check_positions(positions);
+    if (scale) *scale = checked;
   }
-  if (scale != hint) topology.set_scale_hint(scale);
-  return *normals_over(topology, positions, scale, out, options, nullptr, nullptr);
+  if (checked != hint) topology.set_scale_hint(checked);
+  return *normals_over(topology, positions, checked, out, options, nullptr, nullptr);
 }
 
 Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const Vec3> positions, float scale,

@@ -71,7 +71,8 @@ Diagnostics vertex_normals_of_checked(const Topology& topology, std::span<const 
 
 // vertex_normals over a Topology for positions of the right size, not checked otherwise: what
 // nk::vertex_normals(topology, ...) does but for options.strict (topology_vertex_normals.cpp).
+// scale, when given, receives the positions' scale (check_positions).
 Diagnostics per_frame_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
-                              const NormalOptions& options);
+                              const NormalOptions& options, float* scale = nullptr);
 
 }  // namespace nk::detail

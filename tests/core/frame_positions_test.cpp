@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "../../src/core/mesh_scan.hpp"
+#include "normalkit/corners.hpp"
 #include "normalkit/error.hpp"
 #include "normalkit/generate.hpp"
 #include "normalkit/huge_pages.hpp"
@@ -176,6 +177,36 @@ TEST(FramePositions, ABadCoordinateIsNamedAsCheckingFirstNamesItAndOutIsZeroed) 
       EXPECT_TRUE(same_bits(after, expected));
     });
   }
+}
+
+// Corner normals over a Topology take their positions' check and scale from the vertex normals of
+// their one-fan shortcut (per_frame_normals), before they write anything.
+TEST(FramePositions, CornerNormalsOverATopologyMatchFromScratchAndNameTheSameBadVertex) {
+  const nk::CornerOptions crease{.weighting = nk::Weighting::Area, .sharp = {.crease_angle_degrees = 30.0f}};
+  Mesh cube_sphere = nk::icosphere(6);
+  cube_sphere.positions.push_back({0.25f, 0.5f, 0.125f});               // one unused vertex
+  for (Vec3& p : cube_sphere.positions) p.z = p.z > 0.5f ? 0.5f : p.z;  // a flattened cap: creases
+  on_one_and_two_threads([&] {
+    const Topology topology = Topology::build(cube_sphere.view());
+    for (const float factor : {1.0f, 8.0f, 8.0f, 1e-30f}) {
+      SCOPED_TRACE("factor " + std::to_string(factor));
+      Mesh frame = cube_sphere;
+      for (Vec3& p : frame.positions) p = {p.x * factor, p.y * factor, p.z * factor};
+      std::vector<Vec3> per_frame(frame.indices.size()), scratch(frame.indices.size());
+      nk::corner_normals(topology, frame.positions, per_frame, crease);
+      nk::corner_normals(frame.view(), scratch, crease);
+      EXPECT_TRUE(same_bits(per_frame, scratch));
+    }
+    for (const std::size_t bad : {std::size_t(1000), cube_sphere.positions.size() - 1}) {
+      SCOPED_TRACE("bad vertex " + std::to_string(bad));
+      Mesh frame = cube_sphere;
+      frame.positions[bad].y = nan;
+      std::vector<Vec3> out(frame.indices.size(), Vec3{1, 2, 3});
+      const std::string error = error_of([&] { nk::corner_normals(topology, frame.positions, out, crease); });
+      EXPECT_EQ(error, error_of([&] { nk::detail::check_positions(frame.positions); }));
+      for (const Vec3& n : out) ASSERT_TRUE(n.x == 1 && n.y == 2 && n.z == 3);
+    }
+  });
 }
 
 TEST(FramePositions, OtherWeightingsCheckFirstAndLeaveOutAsItWas) {

@@ -165,8 +165,9 @@ std::optional<Diagnostics> normals_over(const Topology& topology, std::span<cons
 // triangle mesh in its own numbering, the sums keep the box of the positions they read, and start
 // with the scale of the Topology's last positions: when these turn out to have another scale, the
 // sums are made again with theirs. That saves the separate pass over the positions, ~0.6 ms of
-// 6.8 on the 5.2 M sphere (docs/normals.md, Topology reuse). Same result, same error, but out is
-// zeroed when it throws.
+// 6.8 on the 5.2 M sphere (docs/normals.md, The per-frame position check). Same result, same
+// error, but out is zeroed when it throws. (The other weightings keep the separate pass: keeping
+// the box of their batches cost more than it saved.)
 Diagnostics per_frame_normals(const Topology& topology, std::span<const Vec3> positions, std::span<Vec3> out,
                               const NormalOptions& options, float* scale) {
   const float hint = topology.scale_hint();

@@ -1,9 +1,10 @@
-// The per-frame call's position check (docs/normals.md, Topology reuse): under area weighting on a
-// triangle mesh, vertex_normals(topology, positions, ...) sums with the scale of the Topology's
-// last positions and confirms it from the box of the positions its terms read, plus the vertices
-// no face uses; a NaN shows as a degenerate face or an undecided vertex. These tests hold it to
-// what checking first gives: the same bits frame after frame as the scale changes, the same error
-// for every kind of bad coordinate wherever it sits, and out zeroed when it throws.
+// The per-frame call's position check (docs/normals.md, The per-frame position check): under area
+// weighting on a triangle mesh, vertex_normals(topology, positions, ...) sums with the scale of
+// the Topology's last positions and confirms it from the box of the positions its terms read,
+// plus the vertices no face uses; a NaN shows as a degenerate face or an undecided vertex. These
+// tests hold it to what checking first gives (and the other weightings, which check first, to
+// the same): the same bits frame after frame as the scale changes, the same error for every kind
+// of bad coordinate wherever it sits, and out zeroed when it throws.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -29,7 +30,13 @@ using nk::Mesh;
 using nk::Topology;
 using nk::Vec3;
 
-const nk::NormalOptions area{.weighting = nk::Weighting::Area};
+const nk::Weighting weightings[] = {nk::Weighting::Area,
+                                    nk::Weighting::Angle,
+                                    nk::Weighting::Uniform,
+                                    nk::Weighting::Max,
+                                    nk::Weighting::InverseEdgeLength,
+                                    nk::Weighting::InverseSqrtEdgeLength,
+                                    nk::Weighting::AreaAngle};
 constexpr float nan = std::numeric_limits<float>::quiet_NaN();
 constexpr float inf = std::numeric_limits<float>::infinity();
 
@@ -72,24 +79,27 @@ std::string error_of(const std::function<void()>& f) {
 
 TEST(FramePositions, EveryFrameHasTheBitsOfFromScratchAsTheScaleChanges) {
   const Mesh sphere = nk::icosphere(6);  // 81,920 faces
-  on_one_and_two_threads([&] {
-    const Topology topology = Topology::build(sphere.view());
-    EXPECT_EQ(topology.scale_hint(), nk::detail::position_scale(sphere.positions));
-    // Same scale, three other powers of two (each a wrong guess, then a right one), huge and
-    // tiny meshes, a translation, and a scale within the same power of two.
-    for (const float factor : {1.0f, 3.0f, 3.0f, 0.25f, 1e30f, 1e30f, 1e-30f, 1.0f, 1.2f}) {
-      SCOPED_TRACE("factor " + std::to_string(factor));
-      Mesh frame = sphere;
-      for (Vec3& p : frame.positions) p = {p.x * factor + 0.5f * factor, p.y * factor, p.z * factor - factor};
-      std::vector<Vec3> per_frame(frame.positions.size()), scratch(frame.positions.size());
-      const nk::Diagnostics d = nk::vertex_normals(topology, frame.positions, per_frame, area);
-      const nk::Diagnostics s = nk::vertex_normals(frame.view(), scratch, area);
-      EXPECT_TRUE(same_bits(per_frame, scratch));
-      EXPECT_EQ(d.degenerate_faces, s.degenerate_faces);
-      EXPECT_EQ(d.isolated_vertices, s.isolated_vertices);
-      EXPECT_EQ(topology.scale_hint(), nk::detail::position_scale(frame.positions));
-    }
-  });
+  for (const nk::Weighting w : weightings)
+    on_one_and_two_threads([&] {
+      SCOPED_TRACE(nk::to_string(w));
+      const nk::NormalOptions options{.weighting = w};
+      const Topology topology = Topology::build(sphere.view());
+      EXPECT_EQ(topology.scale_hint(), nk::detail::position_scale(sphere.positions));
+      // Same scale, three other powers of two (each a wrong guess, then a right one), huge and
+      // tiny meshes, a translation, and a scale within the same power of two.
+      for (const float factor : {1.0f, 3.0f, 3.0f, 0.25f, 1e30f, 1e30f, 1e-30f, 1.0f, 1.2f}) {
+        SCOPED_TRACE("factor " + std::to_string(factor));
+        Mesh frame = sphere;
+        for (Vec3& p : frame.positions) p = {p.x * factor + 0.5f * factor, p.y * factor, p.z * factor - factor};
+        std::vector<Vec3> per_frame(frame.positions.size()), scratch(frame.positions.size());
+        const nk::Diagnostics d = nk::vertex_normals(topology, frame.positions, per_frame, options);
+        const nk::Diagnostics s = nk::vertex_normals(frame.view(), scratch, options);
+        EXPECT_TRUE(same_bits(per_frame, scratch));
+        EXPECT_EQ(d.degenerate_faces, s.degenerate_faces);
+        EXPECT_EQ(d.isolated_vertices, s.isolated_vertices);
+        EXPECT_EQ(topology.scale_hint(), nk::detail::position_scale(frame.positions));
+      }
+    });
 }
 
 TEST(FramePositions, AMeshWithDegenerateFacesOrUnusedVerticesStillMatches) {
@@ -103,6 +113,7 @@ TEST(FramePositions, AMeshWithDegenerateFacesOrUnusedVerticesStillMatches) {
   for (std::size_t f = 0; f < faces; f += 997) flat.indices[3 * f + 1] = flat.indices[3 * f];
   for (const Mesh* mesh : {&m, &flat}) {
     on_one_and_two_threads([&] {
+      const nk::NormalOptions area{.weighting = nk::Weighting::Area};
       const Topology topology = Topology::build(mesh->view());
       Mesh frame = *mesh;
       for (Vec3& p : frame.positions) p = {p.x * 0.5f, p.y * 0.5f, p.z * 0.5f};
@@ -116,6 +127,29 @@ TEST(FramePositions, AMeshWithDegenerateFacesOrUnusedVerticesStillMatches) {
         EXPECT_EQ(topology.scale_hint(), nk::detail::position_scale(frame.positions));
       }
     });
+  }
+}
+
+// A far vertex used once, as the last corner of the last face, sets the scale: the box the sums
+// keep must take in every corner of every face, the one-by-one tail of a batch (63 faces) and of
+// the area loop's pairs (an odd count) included.
+TEST(FramePositions, TheLastCornerOfTheLastFaceCountsInTheBox) {
+  Mesh m = flat_grid(6);
+  m.indices.resize(3 * 62);
+  m.positions.push_back({0.5f, 0.5f, 100});
+  m.indices.insert(m.indices.end(), {0, 1, std::uint32_t(m.positions.size() - 1)});
+  const Topology topology = Topology::build(m.view());
+  for (const nk::Weighting w : weightings) {
+    SCOPED_TRACE(nk::to_string(w));
+    for (const float factor : {1.0f, 4.0f}) {
+      Mesh frame = m;
+      for (Vec3& p : frame.positions) p = {p.x * factor, p.y * factor, p.z * factor};
+      std::vector<Vec3> per_frame(frame.positions.size()), scratch(frame.positions.size());
+      nk::vertex_normals(topology, frame.positions, per_frame, {.weighting = w});
+      nk::vertex_normals(frame.view(), scratch, {.weighting = w});
+      EXPECT_TRUE(same_bits(per_frame, scratch));
+      EXPECT_EQ(topology.scale_hint(), nk::detail::position_scale(frame.positions));
+    }
   }
 }
 
@@ -156,26 +190,31 @@ std::vector<BadCase> bad_cases() {
 TEST(FramePositions, ABadCoordinateIsNamedAsCheckingFirstNamesItAndOutIsZeroed) {
   for (const BadCase& c : bad_cases()) {
     SCOPED_TRACE(c.what);
-    on_one_and_two_threads([&] {
-      const Topology topology = Topology::build(c.mesh.view(), c.options);
-      Mesh frame = c.mesh;
-      for (const auto& [v, p] : c.bad) frame.positions[v] = p;
-      std::vector<Vec3> out(frame.positions.size(), Vec3{1, 2, 3});
-      const std::string error = error_of([&] { nk::vertex_normals(topology, frame.positions, out, area); });
-      EXPECT_EQ(error, error_of([&] { nk::detail::check_positions(frame.positions); }));
-      EXPECT_NE(error.find("vertex " + std::to_string(c.named) + " "), std::string::npos) << error;
-      std::size_t nonzero = 0;
-      for (const Vec3& n : out) nonzero += !(n.x == 0 && n.y == 0 && n.z == 0);
-      EXPECT_EQ(nonzero, 0u);
-      EXPECT_TRUE(nk::scratch_zero_claims_hold());
+    for (const nk::Weighting w : weightings)
+      on_one_and_two_threads([&] {
+        SCOPED_TRACE(nk::to_string(w));
+        const nk::NormalOptions options{.weighting = w};
+        const Topology topology = Topology::build(c.mesh.view(), c.options);
+        Mesh frame = c.mesh;
+        for (const auto& [v, p] : c.bad) frame.positions[v] = p;
+        std::vector<Vec3> out(frame.positions.size(), Vec3{1, 2, 3});
+        const std::string error = error_of([&] { nk::vertex_normals(topology, frame.positions, out, options); });
+        EXPECT_EQ(error, error_of([&] { nk::detail::check_positions(frame.positions); }));
+        EXPECT_NE(error.find("vertex " + std::to_string(c.named) + " "), std::string::npos) << error;
+        // Under area weighting the sums have begun and out is zeroed; the others check first.
+        const Vec3 left = w == nk::Weighting::Area ? Vec3{0, 0, 0} : Vec3{1, 2, 3};
+        std::size_t changed = 0;
+        for (const Vec3& n : out) changed += !(n.x == left.x && n.y == left.y && n.z == left.z);
+        EXPECT_EQ(changed, 0u);
+        EXPECT_TRUE(nk::scratch_zero_claims_hold());
 
-      // The next, good frame is what it would have been without the bad one.
-      const Topology fresh = Topology::build(c.mesh.view(), c.options);
-      std::vector<Vec3> after(out.size()), expected(out.size());
-      nk::vertex_normals(topology, c.mesh.positions, after, area);
-      nk::vertex_normals(fresh, c.mesh.positions, expected, area);
-      EXPECT_TRUE(same_bits(after, expected));
-    });
+        // The next, good frame is what it would have been without the bad one.
+        const Topology fresh = Topology::build(c.mesh.view(), c.options);
+        std::vector<Vec3> after(out.size()), expected(out.size());
+        nk::vertex_normals(topology, c.mesh.positions, after, options);
+        nk::vertex_normals(fresh, c.mesh.positions, expected, options);
+        EXPECT_TRUE(same_bits(after, expected));
+      });
   }
 }
 
@@ -209,16 +248,32 @@ TEST(FramePositions, CornerNormalsOverATopologyMatchFromScratchAndNameTheSameBad
   });
 }
 
-TEST(FramePositions, OtherWeightingsCheckFirstAndLeaveOutAsItWas) {
-  const Mesh sphere = nk::icosphere(6);
-  const Topology topology = Topology::build(sphere.view());
-  Mesh frame = sphere;
-  frame.positions[5].x = nan;
-  std::vector<Vec3> out(frame.positions.size(), Vec3{1, 2, 3});
-  const std::string error =
-      error_of([&] { nk::vertex_normals(topology, frame.positions, out, {.weighting = nk::Weighting::Angle}); });
-  EXPECT_NE(error.find("vertex 5 "), std::string::npos) << error;
-  for (const Vec3& n : out) ASSERT_TRUE(n.x == 1 && n.y == 2 && n.z == 3);
+// A polygon mesh's sums are not the records', and a mesh in cache-hostile order is summed on a
+// renumbered copy: both check the positions first, and a bad one leaves out as it was.
+TEST(FramePositions, PolygonsAndRenumberedMeshesCheckFirstAndLeaveOutAsItWas) {
+  Mesh quads = flat_grid(130);  // the grid's squares as quads, bent so that they are not flat
+  quads.indices.clear();
+  for (std::uint32_t y = 0; y < 130; ++y)
+    for (std::uint32_t x = 0; x < 130; ++x) {
+      const std::uint32_t a = y * 131 + x;
+      quads.indices.insert(quads.indices.end(), {a, a + 1, a + 132, a + 131});
+      quads.face_offsets.push_back(std::uint32_t(quads.indices.size() - 4));
+    }
+  quads.face_offsets.push_back(std::uint32_t(quads.indices.size()));
+  for (Vec3& p : quads.positions) p.z = 0.01f * p.x * p.y;
+  const Mesh shuffled = nk::shuffle_vertices(nk::icosphere(7), 7);
+  for (const Mesh* mesh : {static_cast<const Mesh*>(&quads), &shuffled}) {
+    const Topology topology = Topology::build(mesh->view());
+    EXPECT_TRUE(mesh == &quads ? !topology.face_offsets().empty() : !topology.first_use_order().empty());
+    for (const nk::Weighting w : {nk::Weighting::Area, nk::Weighting::Angle}) {
+      Mesh frame = *mesh;
+      frame.positions[5].x = nan;
+      std::vector<Vec3> out(frame.positions.size(), Vec3{1, 2, 3});
+      const std::string error = error_of([&] { nk::vertex_normals(topology, frame.positions, out, {.weighting = w}); });
+      EXPECT_NE(error.find("vertex 5 "), std::string::npos) << error;
+      for (const Vec3& n : out) ASSERT_TRUE(n.x == 1 && n.y == 2 && n.z == 3);
+    }
+  }
 }
 
 }  // namespace

@@ -47,11 +47,11 @@ float exact_magnitude(const Topology& topology, const MeshView& mesh, Weighting 
 
 // The scale of the per-frame positions (per_frame_normals), from the box of the positions the
 // sums read (used) and of the vertices no face uses: that box is the box of every position,
-// unless one is not finite. Each face with an Inf or NaN among its corners has
-// a vector whose components come out Inf, NaN or zero, so it is degenerate or leaves the vertices
-// it adds to undecided (their sums are not finite, or the range's longest term is infinite), and
-// then the positions are checked as check_positions does. That throws nk::Error for the first bad
-// one, with out zeroed: the sums have read it.
+// unless one is not finite. Each face with an Inf or NaN among its corners has a vector whose
+// components come out Inf, NaN or zero, so it is degenerate or leaves the vertices it adds to
+// undecided (their sums are not finite, or the range's longest term is infinite), and then the
+// positions are checked as check_positions does. That throws nk::Error for the first bad one,
+// with out zeroed: the sums have read it.
 float scale_after_sums(const Topology& topology, std::span<const Vec3> positions, PositionBox used,
                        const BoundedSums& sums, std::span<Vec3> out) {
   for (const std::uint32_t v : topology.unused_vertices()) used.add(v, positions[v]);

@@ -8,12 +8,11 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
-#include <cmath>
 #include <cstring>
 #include <functional>
 #include <limits>
-#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "../../src/core/mesh_scan.hpp"

@@ -110,37 +110,32 @@ ScratchPool& pool() {
   return *instance;
 }
 
+// A block of at least `bytes`: below large_allocation_bytes from allocate_large; else from the
+// pool (ScratchPool::take with `zero`) or, when it has none that fits, whole fresh huge pages.
+// Its memory is null on overflow or when out of memory.
+Block acquire_block(std::size_t bytes, std::size_t zero) noexcept {
+  if (bytes < large_allocation_bytes) return {allocate_large(bytes), bytes};
+  const std::size_t rounded = round_to_huge_pages(bytes);
+  if (rounded < bytes) return {nullptr, bytes};  // overflow
+  const Block reused = pool().take(rounded, zero);
+  if (reused.memory) return reused;
+  return {allocate_large(rounded), rounded};
+}
+
 }  // namespace
 
 void* acquire_scratch(std::size_t bytes, std::size_t& block_bytes) noexcept {
-  block_bytes = bytes;
-  if (bytes < large_allocation_bytes) return allocate_large(bytes);
-  const std::size_t rounded = round_to_huge_pages(bytes);
-  if (rounded < bytes) return nullptr;  // overflow
-  const Block reused = pool().take(rounded);
-  if (reused.memory) {
-    block_bytes = reused.bytes;
-    return reused.memory;
-  }
-  block_bytes = rounded;
-  return allocate_large(rounded);
+  const Block block = acquire_block(bytes, 0);
+  block_bytes = block.bytes;
+  return block.memory;
 }
 
 void* acquire_zeroed_scratch(std::size_t bytes, std::size_t& block_bytes, std::size_t& zero_bytes) noexcept {
-  block_bytes = bytes, zero_bytes = 0;
-  Block block{nullptr, 0};
-  if (bytes >= large_allocation_bytes) {
-    const std::size_t rounded = round_to_huge_pages(bytes);
-    if (rounded < bytes) return nullptr;  // overflow
-    block = pool().take(rounded, bytes);
-    if (!block.memory) block = {allocate_large(rounded), rounded};
-  } else {
-    block = {allocate_large(bytes), bytes};
-  }
+  const Block block = acquire_block(bytes, bytes);
+  block_bytes = block.bytes, zero_bytes = 0;
   if (!block.memory) return nullptr;
   if (block.zero_bytes < bytes)
     std::memset(static_cast<char*>(block.memory) + block.zero_bytes, 0, bytes - block.zero_bytes);
-  block_bytes = block.bytes;
   zero_bytes = std::max(block.zero_bytes, bytes);
   return block.memory;
 }

@@ -136,7 +136,7 @@ CornerDiagnostics corner_pass(const Topology& topology, std::span<const Vec3> po
   check_position_count(positions.size(), topology.vertex_count());
   const SharpRules rules = prepare_sharp_rules(options.sharp, topology);
   FanCounts counts;
-  if (shortcut && one_fan_shortcut_applies(rules) && topology.vertex_count() > 0) {
+  if (shortcut && one_fan_shortcut_applies(rules)) {
     // Most vertices are one fan: they get their vertex normal without grouping
     // (one_fan_vertices.hpp); the grouping decides the rest. The vertex normals check the
     // positions (per_frame_normals: under area weighting while they sum) and give their scale.

@@ -333,7 +333,10 @@ OneFanResult one_fan_shortcut(const Topology& topology, std::span<const Vec3> po
                               Weighting weighting, const SharpRules& rules, std::span<Vec3> normals,
                               std::span<std::uint32_t> fan_of_corner) {
   const std::size_t vertices = topology.vertex_count(), faces = topology.face_count();
-  if (vertices == 0) return {};
+  if (vertices == 0) {
+    scale = check_positions(positions);
+    return {};
+  }
   const std::span<const std::uint8_t> shapes = topology.fan_shapes();
   // The scratch: the Topology's when no other call holds it.
   CornerCache* cache = topology.corner_cache();

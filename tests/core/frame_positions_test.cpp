@@ -9,7 +9,6 @@
 #include <tbb/global_control.h>
 
 #include <cstring>
-#include <functional>
 #include <limits>
 #include <string>
 #include <utility>
@@ -22,12 +21,16 @@
 #include "normalkit/huge_pages.hpp"
 #include "normalkit/normals.hpp"
 #include "normalkit/topology.hpp"
+#include "reference_normals.hpp"
+#include "test_support.hpp"
 
 namespace {
 
 using nk::Mesh;
 using nk::Topology;
 using nk::Vec3;
+using nk::reference::first_difference;
+using nk::test::error_of;
 
 const nk::Weighting weightings[] = {nk::Weighting::Area,
                                     nk::Weighting::Angle,
@@ -38,10 +41,6 @@ const nk::Weighting weightings[] = {nk::Weighting::Area,
                                     nk::Weighting::AreaAngle};
 constexpr float nan = std::numeric_limits<float>::quiet_NaN();
 constexpr float inf = std::numeric_limits<float>::infinity();
-
-bool same_bits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
-}
 
 // A flat n x n grid of squares in the plane z = 0, two triangles each: every face with a NaN
 // coordinate among its corners comes out degenerate (its vector's z is zero, x and y NaN).
@@ -67,15 +66,6 @@ void on_one_and_two_threads(const F& f) {
   }
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const nk::Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 TEST(FramePositions, EveryFrameHasTheBitsOfFromScratchAsTheScaleChanges) {
   const Mesh sphere = nk::icosphere(6);  // 81,920 faces
   for (const nk::Weighting w : weightings)
@@ -93,7 +83,7 @@ TEST(FramePositions, EveryFrameHasTheBitsOfFromScratchAsTheScaleChanges) {
         std::vector<Vec3> per_frame(frame.positions.size()), scratch(frame.positions.size());
         const nk::Diagnostics d = nk::vertex_normals(topology, frame.positions, per_frame, options);
         const nk::Diagnostics s = nk::vertex_normals(frame.view(), scratch, options);
-        EXPECT_TRUE(same_bits(per_frame, scratch));
+        EXPECT_EQ(first_difference(per_frame, scratch), per_frame.size());
         EXPECT_EQ(d.degenerate_faces, s.degenerate_faces);
         EXPECT_EQ(d.isolated_vertices, s.isolated_vertices);
         EXPECT_EQ(topology.scale_hint(), nk::detail::position_scale(frame.positions));
@@ -120,7 +110,7 @@ TEST(FramePositions, AMeshWithDegenerateFacesOrUnusedVerticesStillMatches) {
         std::vector<Vec3> per_frame(frame.positions.size()), scratch(frame.positions.size());
         const nk::Diagnostics d = nk::vertex_normals(topology, frame.positions, per_frame, area);
         const nk::Diagnostics s = nk::vertex_normals(frame.view(), scratch, area);
-        EXPECT_TRUE(same_bits(per_frame, scratch));
+        EXPECT_EQ(first_difference(per_frame, scratch), per_frame.size());
         EXPECT_EQ(d.degenerate_faces, s.degenerate_faces);
         EXPECT_EQ(d.isolated_vertices, 1u);
         EXPECT_EQ(topology.scale_hint(), nk::detail::position_scale(frame.positions));
@@ -146,7 +136,7 @@ TEST(FramePositions, TheLastCornerOfTheLastFaceCountsInTheBox) {
       std::vector<Vec3> per_frame(frame.positions.size()), scratch(frame.positions.size());
       nk::vertex_normals(topology, frame.positions, per_frame, {.weighting = w});
       nk::vertex_normals(frame.view(), scratch, {.weighting = w});
-      EXPECT_TRUE(same_bits(per_frame, scratch));
+      EXPECT_EQ(first_difference(per_frame, scratch), per_frame.size());
       EXPECT_EQ(topology.scale_hint(), nk::detail::position_scale(frame.positions));
     }
   }
@@ -212,7 +202,7 @@ TEST(FramePositions, ABadCoordinateIsNamedAsCheckingFirstNamesItAndOutIsZeroed) 
         std::vector<Vec3> after(out.size()), expected(out.size());
         nk::vertex_normals(topology, c.mesh.positions, after, options);
         nk::vertex_normals(fresh, c.mesh.positions, expected, options);
-        EXPECT_TRUE(same_bits(after, expected));
+        EXPECT_EQ(first_difference(after, expected), after.size());
       });
   }
 }
@@ -233,7 +223,7 @@ TEST(FramePositions, CornerNormalsOverATopologyMatchFromScratchAndNameTheSameBad
       std::vector<Vec3> per_frame(frame.indices.size()), scratch(frame.indices.size());
       nk::corner_normals(topology, frame.positions, per_frame, crease);
       nk::corner_normals(frame.view(), scratch, crease);
-      EXPECT_TRUE(same_bits(per_frame, scratch));
+      EXPECT_EQ(first_difference(per_frame, scratch), per_frame.size());
     }
     for (const std::size_t bad : {std::size_t(1000), cube_sphere.positions.size() - 1}) {
       SCOPED_TRACE("bad vertex " + std::to_string(bad));
@@ -245,6 +235,16 @@ TEST(FramePositions, CornerNormalsOverATopologyMatchFromScratchAndNameTheSameBad
       for (const Vec3& n : out) ASSERT_TRUE(n.x == 1 && n.y == 2 && n.z == 3);
     }
   });
+}
+
+// An empty Topology: corner normals' shortcut has no vertex normals to check the positions, and
+// gives their scale itself.
+TEST(FramePositions, CornerNormalsOverAnEmptyTopology) {
+  const Topology topology = Topology::build(Mesh{}.view());
+  std::vector<Vec3> out;
+  const nk::CornerDiagnostics d = nk::corner_normals(
+      topology, {}, out, {.weighting = nk::Weighting::Area, .sharp = {.crease_angle_degrees = 30.0f}});
+  EXPECT_EQ(d.total(), 0u);
 }
 
 // A polygon mesh's sums are not the records', and a mesh in cache-hostile order is summed on a

@@ -59,6 +59,13 @@ file(GLOB NK_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 add_library(nk_core STATIC ${NK_CORE_SOURCES})
 target_include_directories(nk_core PUBLIC include)
 target_link_libraries(nk_core PUBLIC TBB::tbb PRIVATE nk_warnings meshoptimizer::meshoptimizer)
+# The validation passes stream indices and positions from memory, and on this project's AVX-512
+# machines (AMD Zen 5) a loop of 256-bit loads streams them about twice as fast as the 512-bit
+# one GCC makes of the same code (measured: 62 MB of indices in 1.3 against 2.8 ms on one thread;
+# docs/normals.md, Block buckets). The kernels that compute keep the full width.
+if(NK_NATIVE AND NOT NK_SANITIZE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(src/core/mesh_scan.cpp PROPERTIES COMPILE_OPTIONS -mprefer-vector-width=256)
+endif()
 
 # io: file formats
 file(GLOB NK_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)

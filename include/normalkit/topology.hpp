@@ -64,11 +64,14 @@ class Topology {
   bool welded() const { return !canonical_.empty(); }
   std::size_t welded_vertices() const { return welded_vertices_; }
 
-  // Per block of `block_faces` faces: smallest and largest vertex index used. Internal to the
-  // normal kernels, public so other core algorithms can share them.
+  // Per block of `block_faces` faces: smallest and largest vertex index used, and which of at
+  // most 64 equal slices of the vertices it uses (bit k: an index v with v >> s == k, s the
+  // smallest shift that leaves vertex_count() - 1 below 64). Internal to the normal kernels,
+  // public so other core algorithms can share them.
   static constexpr std::size_t block_faces = 4096;
   std::span<const std::uint32_t> block_min_vertex() const { return block_min_; }
   std::span<const std::uint32_t> block_max_vertex() const { return block_max_; }
+  std::span<const std::uint64_t> block_vertex_buckets() const { return block_buckets_; }
 
   // Only when the faces visit the vertices in a cache-hostile order (a shuffled mesh; see
   // docs/normals.md, Vertex order), else empty: the vertices in order of first use
@@ -78,6 +81,7 @@ class Topology {
   std::span<const std::uint32_t> first_use_indices() const { return first_use_indices_; }
   std::span<const std::uint32_t> first_use_block_min_vertex() const { return first_use_block_min_; }
   std::span<const std::uint32_t> first_use_block_max_vertex() const { return first_use_block_max_; }
+  std::span<const std::uint64_t> first_use_block_vertex_buckets() const { return first_use_block_buckets_; }
   // The corner offsets in that numbering: renumbered vertex n has
   // first_use_corner_offsets()[n + 1] - first_use_corner_offsets()[n] corners.
   std::span<const std::uint32_t> first_use_corner_offsets() const { return first_use_offsets_; }
@@ -127,11 +131,13 @@ class Topology {
   std::size_t welded_vertices_ = 0;
   std::vector<std::uint32_t> block_min_;
   std::vector<std::uint32_t> block_max_;
+  std::vector<std::uint64_t> block_buckets_;
   Indices first_use_order_;
   Indices first_use_indices_;
   Indices first_use_offsets_;
   std::vector<std::uint32_t> first_use_block_min_;
   std::vector<std::uint32_t> first_use_block_max_;
+  std::vector<std::uint64_t> first_use_block_buckets_;
   std::shared_ptr<detail::FrameCache> frame_cache_;
   std::shared_ptr<CornerCache> corner_cache_;
 };

@@ -5,6 +5,10 @@
 #include <limits>
 #include <string>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
@@ -95,6 +99,49 @@ float scale_for(const PositionBox& box) {
   return std::ldexp(1.0f, -(exponent + 1));
 }
 
+// The smallest and largest of n indices, and the buckets (BlockBounds::buckets) they fall in.
+struct IndexSummary {
+  std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
+  std::uint64_t buckets = 0;
+  void add(std::uint32_t v, unsigned shift) {
+    lo = std::min(lo, v), hi = std::max(hi, v);
+    buckets |= std::uint64_t(1) << ((v >> shift) & 63);  // & 63: an index this large is caught by hi
+  }
+};
+
+IndexSummary summarise(const std::uint32_t* v, std::size_t n, unsigned shift) {
+  IndexSummary summary;
+  std::size_t i = 0;
+#if defined(__AVX2__)
+  // Eight lanes at a time. The bucket bits go into two 32-bit masks per lane, buckets 0-31 and
+  // 32-63: vpsllvd gives 0 for a count of 32 or more, so 1 << k lands in the first mask exactly
+  // when k < 32 and 1 << (k - 32) (as unsigned: huge when k < 32) in the second exactly when
+  // k >= 32. GCC's own vectorisation of the scalar loop (64-bit shifts) was 3.3x slower than the
+  // memory-bound pass without buckets; this one is not measurably slower than it.
+  const __m256i ones = _mm256_set1_epi32(1), thirty_two = _mm256_set1_epi32(32);
+  const __m128i count = _mm_cvtsi32_si128(int(shift));
+  __m256i lo = _mm256_set1_epi32(-1), hi = _mm256_setzero_si256(), low_buckets = hi, high_buckets = hi;
+  for (; i + 8 <= n; i += 8) {
+    const __m256i x = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(v + i));
+    lo = _mm256_min_epu32(lo, x), hi = _mm256_max_epu32(hi, x);
+    const __m256i k = _mm256_srl_epi32(x, count);
+    low_buckets = _mm256_or_si256(low_buckets, _mm256_sllv_epi32(ones, k));
+    high_buckets = _mm256_or_si256(high_buckets, _mm256_sllv_epi32(ones, _mm256_sub_epi32(k, thirty_two)));
+  }
+  alignas(32) std::uint32_t l[8], h[8], lb[8], hb[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(l), lo);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(h), hi);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lb), low_buckets);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(hb), high_buckets);
+  for (int j = 0; j < 8; ++j) {
+    summary.lo = std::min(summary.lo, l[j]), summary.hi = std::max(summary.hi, h[j]);
+    summary.buckets |= lb[j] | (std::uint64_t(hb[j]) << 32);
+  }
+#endif
+  for (; i < n; ++i) summary.add(v[i], shift);
+  return summary;
+}
+
 }  // namespace
 
 void PositionBox::join(const PositionBox& other) {
@@ -169,6 +216,9 @@ BlockBounds check_indices(const MeshView& mesh) {
   BlockBounds bounds;
   bounds.min_vertex.resize(blocks);
   bounds.max_vertex.resize(blocks);
+  bounds.buckets.resize(blocks);
+  bounds.bucket_shift = bucket_shift_for(mesh.vertex_count());
+  const unsigned shift = bounds.bucket_shift;
   const auto vertex_count = std::uint32_t(mesh.vertex_count());
   const std::uint32_t* indices = mesh.indices.data();
   auto scan_blocks = [&](std::size_t first_block, std::size_t end_block) {
@@ -176,14 +226,11 @@ BlockBounds check_indices(const MeshView& mesh) {
     for (std::size_t b = first_block; b < end_block; ++b) {
       const std::size_t begin = mesh.face_begin(b * faces_per_block);
       const std::size_t end = mesh.face_begin(std::min(faces, (b + 1) * faces_per_block));
-      std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
-      for (std::size_t c = begin; c < end; ++c) {
-        lo = std::min(lo, indices[c]);
-        hi = std::max(hi, indices[c]);
-      }
-      bounds.min_vertex[b] = lo;
-      bounds.max_vertex[b] = hi;
-      bad |= hi >= vertex_count;
+      const IndexSummary summary = summarise(indices + begin, end - begin, shift);
+      bounds.min_vertex[b] = summary.lo;
+      bounds.max_vertex[b] = summary.hi;
+      bounds.buckets[b] = summary.buckets;
+      bad |= summary.hi >= vertex_count;
     }
     return bad;
   };

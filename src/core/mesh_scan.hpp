@@ -25,12 +25,29 @@ inline constexpr std::size_t parallel_face_threshold = 16384;
 struct BlockBounds {
   std::vector<std::uint32_t> min_vertex;  // per block
   std::vector<std::uint32_t> max_vertex;
+  // Per block, bit k set when some index v of the block has v >> bucket_shift == k: which of at
+  // most 64 equal slices of the vertices the block uses. Empty when not worked out (then only
+  // the bounds say what a block may touch).
+  std::vector<std::uint64_t> buckets;
+  unsigned bucket_shift = 0;
   std::size_t block_count() const { return min_vertex.size(); }
 };
 
-// BlockBounds holding a copy of the given per-block bounds (a Topology's).
-inline BlockBounds block_bounds(std::span<const std::uint32_t> min, std::span<const std::uint32_t> max) {
-  return {{min.begin(), min.end()}, {max.begin(), max.end()}};
+// The bucket_shift that puts vertices [0, vertex_count) in at most 64 buckets.
+inline unsigned bucket_shift_for(std::size_t vertex_count) {
+  unsigned shift = 0;
+  while (vertex_count > (std::size_t(64) << shift)) ++shift;
+  return shift;
+}
+
+// BlockBounds holding a copy of the given per-block bounds and buckets of indices into
+// [0, vertex_count) (a Topology's).
+inline BlockBounds block_bounds(std::span<const std::uint32_t> min, std::span<const std::uint32_t> max,
+                                std::span<const std::uint64_t> buckets, std::size_t vertex_count) {
+  return {{min.begin(), min.end()},
+          {max.begin(), max.end()},
+          {buckets.begin(), buckets.end()},
+          bucket_shift_for(vertex_count)};
 }
 
 // Power of two s such that edge vectors scaled by s have length <= 1 (within a factor 2);
@@ -112,7 +129,14 @@ std::size_t vertex_range_count(std::size_t vertex_count, const BlockBounds& boun
 
 // True when block b touches a vertex in [first, end).
 inline bool block_touches(const BlockBounds& bounds, std::size_t block, std::uint32_t first, std::uint32_t end) {
-  return bounds.max_vertex[block] >= first && bounds.min_vertex[block] < end;
+  if (!(bounds.max_vertex[block] >= first && bounds.min_vertex[block] < end)) return false;
+  if (bounds.buckets.empty()) return true;
+  // The buckets [first, end) meets, as a mask (first < end here; both are clamped to the last
+  // bucket, which only a range reaching past the vertices would pass).
+  const unsigned low = std::min(first >> bounds.bucket_shift, 63u);
+  const unsigned high = std::min((end - 1) >> bounds.bucket_shift, 63u);
+  const std::uint64_t range_buckets = (~std::uint64_t(0) >> (63 - high)) & (~std::uint64_t(0) << low);
+  return (bounds.buckets[block] & range_buckets) != 0;
 }
 
 // True when block b lies inside [first, end): every vertex it uses is in the range.

@@ -125,11 +125,13 @@ Topology Topology::build_from(const MeshView& input, const TopologyOptions& opti
     topology.first_use_offsets_ = std::move(offsets);
     topology.first_use_block_min_ = std::move(renumbered_bounds.min_vertex);
     topology.first_use_block_max_ = std::move(renumbered_bounds.max_vertex);
+    topology.first_use_block_buckets_ = std::move(renumbered_bounds.buckets);
   }
 
   fill_corner_faces(mesh, topology.corner_faces_);
   topology.block_min_ = std::move(bounds.min_vertex);
   topology.block_max_ = std::move(bounds.max_vertex);
+  topology.block_buckets_ = std::move(bounds.buckets);
   return topology;
 }
 
@@ -141,8 +143,10 @@ const detail::RangeFaces* Topology::range_faces() const {
     tbb::this_task_arena::isolate([&] {
       const bool renumbered = !first_use_order_.empty();
       const MeshView summed{{}, renumbered ? std::span<const std::uint32_t>(first_use_indices_) : indices(), {}};
-      const detail::BlockBounds bounds = renumbered ? detail::block_bounds(first_use_block_min_, first_use_block_max_)
-                                                    : detail::block_bounds(block_min_, block_max_);
+      const detail::BlockBounds bounds =
+          renumbered ? detail::block_bounds(first_use_block_min_, first_use_block_max_, first_use_block_buckets_,
+                                            vertex_count_)
+                     : detail::block_bounds(block_min_, block_max_, block_buckets_, vertex_count_);
       // Capped at one span (12 bytes) per three faces, a third of what the index copy takes.
       frame_cache_->listed = detail::list_range_faces(
           summed, bounds, detail::vertex_partition(vertex_count_, face_count(), bounds), face_count() / 3);

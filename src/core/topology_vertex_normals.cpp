@@ -134,7 +134,8 @@ std::optional<Diagnostics> normals_over(const Topology& topology, std::span<cons
   const Weighting weighting = options.weighting;
   std::optional<Diagnostics> diagnostics;
   if (topology.first_use_order().empty()) {
-    const BlockBounds bounds = block_bounds(topology.block_min_vertex(), topology.block_max_vertex());
+    const BlockBounds bounds = block_bounds(topology.block_min_vertex(), topology.block_max_vertex(),
+                                            topology.block_vertex_buckets(), topology.vertex_count());
     auto same = [](std::size_t n) { return n; };
     diagnostics = bounded_normals(topology, mesh, mesh, bounds, topology.corner_offsets().data(), same, weighting,
                                   scale, out, r, checked);
@@ -144,8 +145,9 @@ std::optional<Diagnostics> normals_over(const Topology& topology, std::span<cons
     auto original = [order](std::size_t n) { return std::size_t(order[n]); };
     diagnostics = normals_on_renumbered_copy(
         mesh, order, topology.first_use_indices(),
-        block_bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex()), out,
-        [&](const MeshView& summed, const BlockBounds& bounds, std::span<Vec3> o) {
+        block_bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex(),
+                     topology.first_use_block_vertex_buckets(), topology.vertex_count()),
+        out, [&](const MeshView& summed, const BlockBounds& bounds, std::span<Vec3> o) {
           return *bounded_normals(topology, mesh, summed, bounds, topology.first_use_corner_offsets().data(), original,
                                   weighting, scale, o, r, nullptr);
         });

@@ -18,6 +18,13 @@ target_link_libraries(nk_peer_meshes PRIVATE nk_io nk_generate nk_core)
 
 nk_peer_program(nk_peer_floor floor.cpp)
 target_link_libraries(nk_peer_floor PRIVATE TBB::tbb)
+# The floor must be the fastest streaming loop there is. With -march=native on an AVX-512 machine
+# GCC makes 512-bit loops of it, which here (AMD Zen 5, 2 vCPUs) stream 1.7-1.9 ms for the 5.2 M
+# sphere on two threads against 1.30 ms for 256-bit ones (128-bit: 1.69-1.76); measured
+# 2026-12-25, bench/peers/benchmarks-intro.md.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_compile_options(nk_peer_floor PRIVATE -mprefer-vector-width=256)
+endif()
 
 nk_peer_program(nk_peer_report report.cpp)
 

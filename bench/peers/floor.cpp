@@ -8,7 +8,8 @@
 // normal = position * s over the vertices, s taken from the sum so that neither loop can be
 // dropped), on 1 and 2 threads. No real computation can beat it; the ratio "time / floor" says
 // how far from the memory a method is. The output is written into a buffer allocated once, as
-// normalkit's callers do, so page faults are not in the floor.
+// normalkit's callers do, so page faults are not in the floor. Compiled for 256-bit vectors
+// (bench/peers/CMakeLists.txt): here those loops stream faster than 512-bit or 128-bit ones.
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>

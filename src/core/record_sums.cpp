@@ -252,11 +252,13 @@ inline float longest_area_term(Lanes squares_max) {
 // The terms of `count` <= TriangleBatch::capacity faces whose indices are `corners` (3 per
 // face), added as add_area_terms adds them (Inside as Corners::Inside, else Tested; guarded as
 // its Guarded); largest keeps the longest term (direction length times weight, as the exact
-// length sums add them).
+// length sums add them). Forced inline: with two callers of each form GCC stopped inlining it
+// into the blocks' loop, which was 3% slower.
 template <Weighting W, bool Inside>
-void add_batched_group(const Vec3* positions, const std::uint32_t* corners, std::size_t count, bool guarded,
-                       float scale, const RangeTarget& t, TriangleBatch& batch, float& largest_term,
-                       std::size_t& degenerate) {
+[[gnu::always_inline]] inline void add_batched_group(const Vec3* positions, const std::uint32_t* corners,
+                                                     std::size_t count, bool guarded, float scale, const RangeTarget& t,
+                                                     TriangleBatch& batch, float& largest_term,
+                                                     std::size_t& degenerate) {
   float largest = largest_term;  // a local copy stays in registers: stores to records cannot alias it
   if (guarded)
     batch.load(positions, corners, count);
@@ -280,7 +282,8 @@ void add_batched_group(const Vec3* positions, const std::uint32_t* corners, std:
   largest_term = largest;
 }
 
-// The faces of one block with a corner in the range, 64 at a time (groups without one skipped).
+// The faces of one block with a corner in the range, 64 at a time: when not Inside, a group
+// without one is skipped and one whose corners are all the range's summed with no test.
 template <Weighting W, bool Inside>
 void add_batched_block(const MeshView& mesh, std::size_t face_begin, std::size_t face_end, bool guarded, float scale,
                        const RangeTarget& target, TriangleBatch& batch, float& largest_term, std::size_t& degenerate) {
@@ -288,15 +291,31 @@ void add_batched_block(const MeshView& mesh, std::size_t face_begin, std::size_t
   const RangeTarget t = target;
   for (std::size_t f0 = face_begin; f0 < face_end; f0 += TriangleBatch::capacity) {
     const std::size_t count = std::min(TriangleBatch::capacity, face_end - f0);
-    if (!Inside && !group_touches(indices, f0, f0 + count, t.first, t.end)) continue;
+    if constexpr (!Inside) {
+      const GroupReach reach = group_reach(indices, f0, f0 + count, t.first, t.end);
+      if (reach == GroupReach::none) continue;
+      if (reach == GroupReach::all) {
+        add_batched_group<W, true>(mesh.positions.data(), indices + 3 * f0, count, guarded, scale, t, batch,
+                                   largest_term, degenerate);
+        continue;
+      }
+    }
     add_batched_group<W, Inside>(mesh.positions.data(), indices + 3 * f0, count, guarded, scale, t, batch, largest_term,
                                  degenerate);
   }
 }
 
-// The listed faces, their indices gathered 64 at a time into one group, every corner tested:
-// untested groups of the whole spans' faces gained nothing measurable, and the second caller of
-// add_batched_group<W, true> made GCC stop inlining it into the blocks' loop (3% slower).
+// add_batched_group<W, false> for faces gathered into a buffer, out of line: inlined into the
+// gathering loop below, GCC 12 warned of a loop running to 2^64 / 12 in TriangleBatch::load.
+template <Weighting W>
+[[gnu::noinline]] void add_gathered_group(const Vec3* positions, const std::uint32_t* corners, std::size_t count,
+                                          bool guarded, float scale, const RangeTarget& t, TriangleBatch& batch,
+                                          float& largest_term, std::size_t& degenerate) {
+  add_batched_group<W, false>(positions, corners, count, guarded, scale, t, batch, largest_term, degenerate);
+}
+
+// The listed faces, their indices gathered 64 at a time into one group, every corner tested
+// (untested groups of the whole spans' faces gained nothing measurable).
 template <Weighting W>
 void add_batched_listed(const MeshView& mesh, std::span<const FaceSpan> spans, bool guarded, float scale,
                         const RangeTarget& target, TriangleBatch& batch, float& largest_term, std::size_t& degenerate) {
@@ -305,8 +324,8 @@ void add_batched_listed(const MeshView& mesh, std::span<const FaceSpan> spans, b
   std::uint32_t corners[3 * TriangleBatch::capacity];
   std::size_t count = 0;
   const auto add_gathered = [&] {
-    add_batched_group<W, false>(mesh.positions.data(), corners, std::min(count, TriangleBatch::capacity), guarded,
-                                scale, t, batch, largest_term, degenerate);
+    add_gathered_group<W>(mesh.positions.data(), corners, std::min(count, TriangleBatch::capacity), guarded, scale, t,
+                          batch, largest_term, degenerate);
     count = 0;
   };
   for (const FaceSpan& span : spans) {

@@ -2,11 +2,12 @@
 // shared blocks (docs/normals.md, Topology reuse).
 //
 // A task of the vertex sums owns a range of vertices and walks, in order, the blocks whose
-// vertex bounds meet its range. A block that lies inside the range it adds whole; one that
-// reaches beyond it (a block shared with other ranges) it rescans, 16 faces at a time, for the
-// few faces with a corner in the range. On the 5.2 M sphere with 8 ranges, 60% of the block
-// visits are such rescans (1341 of 2234), for 1.6 M faces that touch: 15-20% of the time of a
-// one-thread call made to use those ranges. The faces do not change from frame to frame, so a
+// vertex bounds (and buckets, mesh_scan.hpp) meet its range. A block that lies inside the range
+// it adds whole; one that reaches beyond it (a block shared with other ranges) it rescans, 16
+// faces at a time, for the few faces with a corner in the range. On the 5.2 M sphere with 8
+// ranges, 60% of the block visits were such rescans (1341 of 2234 by bounds; 862 of 1755 since
+// the buckets), for 1.6 M faces that touch: 15-20% of the time of a one-thread call made to use
+// those ranges. The faces do not change from frame to frame, so a
 // Topology lists them once, per range, and the sums then visit exactly those faces, in the same
 // order: the same terms in the same order for every vertex, so the same bits.
 #pragma once

@@ -16,7 +16,7 @@ inline bool touches(const std::uint32_t* v, std::uint32_t first, std::uint32_t e
 // How many corners of faces [g, g_end) lie in [first, end): none, some or all of them. A task
 // rescans every block that reaches into its vertex range, and on a mesh in first-use order most
 // of such a block's faces are another range's, with a few that reach back to old vertices (on
-// the 5.2 M sphere with 8 ranges, 1.75 block visits per block). One unsigned compare per index,
+// the 5.2 M sphere with 8 ranges, 1.37 block visits per block). One unsigned compare per index,
 // which the compiler vectorises, lets the loops below skip those faces a group at a time instead
 // of testing each, and the batched weightings no longer evaluate them at all
 // (docs/benchmarks.md); a group wholly in the range needs no test of its corners.

@@ -5,7 +5,7 @@
 #include <limits>
 #include <string>
 
-#if defined(__AVX2__)
+#if defined(__x86_64__)
 #include <immintrin.h>
 #endif
 
@@ -109,18 +109,22 @@ struct IndexSummary {
   }
 };
 
-IndexSummary summarise(const std::uint32_t* v, std::size_t n, unsigned shift) {
-  IndexSummary summary;
-  std::size_t i = 0;
-#if defined(__AVX2__)
-  // Eight lanes at a time. The bucket bits go into two 32-bit masks per lane, buckets 0-31 and
-  // 32-63: vpsllvd gives 0 for a count of 32 or more, so 1 << k lands in the first mask exactly
-  // when k < 32 and 1 << (k - 32) (as unsigned: huge when k < 32) in the second exactly when
-  // k >= 32. GCC's own vectorisation of the scalar loop (64-bit shifts) was 3.3x slower than the
-  // memory-bound pass without buckets; this one is not measurably slower than it.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define NK_SUMMARISE_AVX2 1
+// The first n - n % 8 indices, eight lanes at a time, into summary; returns how many it took.
+// The bucket bits go into two 32-bit masks per lane, buckets 0-31 and 32-63: vpsllvd gives 0 for
+// a count of 32 or more, so 1 << k lands in the first mask exactly when k < 32 and 1 << (k - 32)
+// (as unsigned: huge when k < 32) in the second exactly when k >= 32. GCC's own vectorisation of
+// the scalar loop (64-bit shifts) made the pass 3.3x slower; this one is faster than the 512-bit
+// loop GCC had made of the bounds alone (CMakeLists.txt). Compiled for AVX2 whatever the build's
+// target and chosen at run time (summarise), so that a portable build (NK_NATIVE=OFF) has it
+// too: there the scalar loop made the check 4.5 -> 6.5 ms on two threads.
+__attribute__((target("avx2"))) std::size_t summarise_eights(const std::uint32_t* v, std::size_t n, unsigned shift,
+                                                             IndexSummary& summary) {
   const __m256i ones = _mm256_set1_epi32(1), thirty_two = _mm256_set1_epi32(32);
   const __m128i count = _mm_cvtsi32_si128(int(shift));
   __m256i lo = _mm256_set1_epi32(-1), hi = _mm256_setzero_si256(), low_buckets = hi, high_buckets = hi;
+  std::size_t i = 0;
   for (; i + 8 <= n; i += 8) {
     const __m256i x = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(v + i));
     lo = _mm256_min_epu32(lo, x), hi = _mm256_max_epu32(hi, x);
@@ -137,6 +141,24 @@ IndexSummary summarise(const std::uint32_t* v, std::size_t n, unsigned shift) {
     summary.lo = std::min(summary.lo, l[j]), summary.hi = std::max(summary.hi, h[j]);
     summary.buckets |= lb[j] | (std::uint64_t(hb[j]) << 32);
   }
+  return i;
+}
+
+bool have_avx2() {
+#if defined(__AVX2__)
+  return true;
+#else
+  static const bool have = __builtin_cpu_supports("avx2");
+  return have;
+#endif
+}
+#endif
+
+IndexSummary summarise(const std::uint32_t* v, std::size_t n, unsigned shift) {
+  IndexSummary summary;
+  std::size_t i = 0;
+#if defined(NK_SUMMARISE_AVX2)
+  if (have_avx2()) i = summarise_eights(v, n, shift, summary);
 #endif
   for (; i < n; ++i) summary.add(v[i], shift);
   return summary;

@@ -127,7 +127,8 @@ void for_vertex_ranges(std::size_t vertex_count, std::size_t face_count, const B
 // ranges per thread when that rescans at most one extra pass of blocks, else one per thread.
 std::size_t vertex_range_count(std::size_t vertex_count, const BlockBounds& bounds, std::size_t threads);
 
-// True when block b touches a vertex in [first, end).
+// Whether block b may have a corner in [first, end): false when its bounds or its buckets show it
+// has none; true may still be a block with none, whose indices only share a bucket with the range.
 inline bool block_touches(const BlockBounds& bounds, std::size_t block, std::uint32_t first, std::uint32_t end) {
   if (!(bounds.max_vertex[block] >= first && bounds.min_vertex[block] < end)) return false;
   if (bounds.buckets.empty()) return true;

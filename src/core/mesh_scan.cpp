@@ -14,6 +14,7 @@
 
 #include "normalkit/error.hpp"
 #include "normalkit/threads.hpp"
+#include "normalkit/topology.hpp"
 
 namespace nk::detail {
 namespace {
@@ -276,6 +277,26 @@ BlockBounds check_indices(const MeshView& mesh) {
     }
   }
   return bounds;
+}
+
+namespace {
+BlockBounds copy_bounds(std::span<const std::uint32_t> min, std::span<const std::uint32_t> max,
+                        std::span<const std::uint64_t> buckets, std::size_t vertex_count) {
+  return {{min.begin(), min.end()},
+          {max.begin(), max.end()},
+          {buckets.begin(), buckets.end()},
+          bucket_shift_for(vertex_count)};
+}
+}  // namespace
+
+BlockBounds block_bounds(const Topology& topology) {
+  return copy_bounds(topology.block_min_vertex(), topology.block_max_vertex(), topology.block_vertex_buckets(),
+                     topology.vertex_count());
+}
+
+BlockBounds first_use_block_bounds(const Topology& topology) {
+  return copy_bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex(),
+                     topology.first_use_block_vertex_buckets(), topology.vertex_count());
 }
 
 VertexPartition vertex_partition(std::size_t vertex_count, std::size_t face_count, const BlockBounds& bounds) {

@@ -14,6 +14,10 @@
 
 #include "normalkit/mesh.hpp"
 
+namespace nk {
+class Topology;
+}
+
 namespace nk::detail {
 
 // Faces per block of the block decomposition. Fixed, so that nothing depends on thread count.
@@ -26,8 +30,7 @@ struct BlockBounds {
   std::vector<std::uint32_t> min_vertex;  // per block
   std::vector<std::uint32_t> max_vertex;
   // Per block, bit k set when some index v of the block has v >> bucket_shift == k: which of at
-  // most 64 equal slices of the vertices the block uses. Empty when not worked out (then only
-  // the bounds say what a block may touch).
+  // most 64 equal slices of the vertices the block uses.
   std::vector<std::uint64_t> buckets;
   unsigned bucket_shift = 0;
   std::size_t block_count() const { return min_vertex.size(); }
@@ -40,15 +43,10 @@ inline unsigned bucket_shift_for(std::size_t vertex_count) {
   return shift;
 }
 
-// BlockBounds holding a copy of the given per-block bounds and buckets of indices into
-// [0, vertex_count) (a Topology's).
-inline BlockBounds block_bounds(std::span<const std::uint32_t> min, std::span<const std::uint32_t> max,
-                                std::span<const std::uint64_t> buckets, std::size_t vertex_count) {
-  return {{min.begin(), min.end()},
-          {max.begin(), max.end()},
-          {buckets.begin(), buckets.end()},
-          bucket_shift_for(vertex_count)};
-}
+// A copy of a Topology's block bounds and buckets: for its indices, and for their first-use
+// renumbering (empty unless it has one).
+BlockBounds block_bounds(const Topology& topology);
+BlockBounds first_use_block_bounds(const Topology& topology);
 
 // Power of two s such that edge vectors scaled by s have length <= 1 (within a factor 2);
 // multiplying by a power of two is exact in float, so results do not depend on it, except that
@@ -131,7 +129,6 @@ std::size_t vertex_range_count(std::size_t vertex_count, const BlockBounds& boun
 // has none; true may still be a block with none, whose indices only share a bucket with the range.
 inline bool block_touches(const BlockBounds& bounds, std::size_t block, std::uint32_t first, std::uint32_t end) {
   if (!(bounds.max_vertex[block] >= first && bounds.min_vertex[block] < end)) return false;
-  if (bounds.buckets.empty()) return true;
   // The buckets [first, end) meets, as a mask (first < end here; both are clamped to the last
   // bucket, which only a range reaching past the vertices would pass).
   const unsigned low = std::min(first >> bounds.bucket_shift, 63u);

@@ -306,8 +306,7 @@ std::vector<std::uint8_t> fan_shapes(const Topology& topology, std::size_t min_s
     });
     return shapes;
   }
-  const BlockBounds bounds =
-      block_bounds(topology.block_min_vertex(), topology.block_max_vertex(), topology.block_vertex_buckets(), vertices);
+  const BlockBounds bounds = block_bounds(topology);
   const std::size_t threads = thread_count();
   const std::size_t ranges = std::max(vertex_range_count(vertices, bounds, threads),
                                       (topology.corner_count() + max_staged_corners - 1) / max_staged_corners);

@@ -144,9 +144,7 @@ const detail::RangeFaces* Topology::range_faces() const {
       const bool renumbered = !first_use_order_.empty();
       const MeshView summed{{}, renumbered ? std::span<const std::uint32_t>(first_use_indices_) : indices(), {}};
       const detail::BlockBounds bounds =
-          renumbered ? detail::block_bounds(first_use_block_min_, first_use_block_max_, first_use_block_buckets_,
-                                            vertex_count_)
-                     : detail::block_bounds(block_min_, block_max_, block_buckets_, vertex_count_);
+          renumbered ? detail::first_use_block_bounds(*this) : detail::block_bounds(*this);
       // Capped at one span (12 bytes) per three faces, a third of what the index copy takes.
       frame_cache_->listed = detail::list_range_faces(
           summed, bounds, detail::vertex_partition(vertex_count_, face_count(), bounds), face_count() / 3);

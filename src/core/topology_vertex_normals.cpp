@@ -134,8 +134,7 @@ std::optional<Diagnostics> normals_over(const Topology& topology, std::span<cons
   const Weighting weighting = options.weighting;
   std::optional<Diagnostics> diagnostics;
   if (topology.first_use_order().empty()) {
-    const BlockBounds bounds = block_bounds(topology.block_min_vertex(), topology.block_max_vertex(),
-                                            topology.block_vertex_buckets(), topology.vertex_count());
+    const BlockBounds bounds = block_bounds(topology);
     auto same = [](std::size_t n) { return n; };
     diagnostics = bounded_normals(topology, mesh, mesh, bounds, topology.corner_offsets().data(), same, weighting,
                                   scale, out, r, checked);
@@ -144,10 +143,8 @@ std::optional<Diagnostics> normals_over(const Topology& topology, std::span<cons
     const std::span<const std::uint32_t> order = topology.first_use_order();
     auto original = [order](std::size_t n) { return std::size_t(order[n]); };
     diagnostics = normals_on_renumbered_copy(
-        mesh, order, topology.first_use_indices(),
-        block_bounds(topology.first_use_block_min_vertex(), topology.first_use_block_max_vertex(),
-                     topology.first_use_block_vertex_buckets(), topology.vertex_count()),
-        out, [&](const MeshView& summed, const BlockBounds& bounds, std::span<Vec3> o) {
+        mesh, order, topology.first_use_indices(), first_use_block_bounds(topology), out,
+        [&](const MeshView& summed, const BlockBounds& bounds, std::span<Vec3> o) {
           return *bounded_normals(topology, mesh, summed, bounds, topology.first_use_corner_offsets().data(), original,
                                   weighting, scale, o, r, nullptr);
         });
@@ -174,15 +171,14 @@ Diagnostics per_frame_normals(const Topology& topology, std::span<const Vec3> po
                               const NormalOptions& options, float* scale) {
   const float hint = topology.scale_hint();
   float checked = 0;
+  std::optional<Diagnostics> diagnostics;
   if (hint > 0 && options.weighting == Weighting::Area && topology.face_offsets().empty() &&
-      topology.first_use_order().empty()) {
-    std::optional<Diagnostics> diagnostics = normals_over(topology, positions, hint, out, options, nullptr, &checked);
-    if (scale) *scale = checked;
-    if (diagnostics) return *diagnostics;
-  } else {
+      topology.first_use_order().empty())
+    diagnostics = normals_over(topology, positions, hint, out, options, nullptr, &checked);
+  else
     checked = check_positions(positions);
-    if (scale) *scale = checked;
-  }
+  if (scale) *scale = checked;
+  if (diagnostics) return *diagnostics;
   if (checked != hint) topology.set_scale_hint(checked);
   return *normals_over(topology, positions, checked, out, options, nullptr, nullptr);
 }

@@ -107,19 +107,15 @@ TEST(BlockBuckets, ATopologyKeepsThemForItsIndicesAndItsFirstUseNumbering) {
   const nk::Topology t = nk::Topology::build(sphere.view());
   const BlockBounds want = bounds_by_definition(sphere.view());
   EXPECT_EQ(std::vector<std::uint64_t>(t.block_vertex_buckets().begin(), t.block_vertex_buckets().end()), want.buckets);
-  expect_same_bounds(
-      nk::detail::block_bounds(t.block_min_vertex(), t.block_max_vertex(), t.block_vertex_buckets(), t.vertex_count()),
-      want, "the Topology's bounds");
+  expect_same_bounds(nk::detail::block_bounds(t), want, "the Topology's bounds");
 
   // Renumbered in first-use order above 2^16 vertices (docs/normals.md, Vertex order).
   const nk::Mesh larger = nk::icosphere(7);
   const nk::Topology shuffled = nk::Topology::build(nk::shuffle_vertices(larger, 3).view());
   ASSERT_FALSE(shuffled.first_use_order().empty()) << "a shuffled sphere is renumbered in first-use order";
   const nk::MeshView renumbered{larger.positions, shuffled.first_use_indices(), {}};
-  expect_same_bounds(
-      nk::detail::block_bounds(shuffled.first_use_block_min_vertex(), shuffled.first_use_block_max_vertex(),
-                               shuffled.first_use_block_vertex_buckets(), shuffled.vertex_count()),
-      bounds_by_definition(renumbered), "the first-use numbering");
+  expect_same_bounds(nk::detail::first_use_block_bounds(shuffled), bounds_by_definition(renumbered),
+                     "the first-use numbering");
 }
 
 TEST(BlockBuckets, ABlockIsSkippedExactlyWhenNoIndexLiesInABucketTheRangeMeets) {
@@ -137,9 +133,8 @@ TEST(BlockBuckets, ABlockIsSkippedExactlyWhenNoIndexLiesInABucketTheRangeMeets) 
   ASSERT_GT(middle_first >> s, std::uint32_t(block + 1) >> s) << "the range starts past block 0's low bucket";
   ASSERT_LT((middle_end - 1) >> s, (n - 3) >> s) << "and ends before its high one";
   EXPECT_FALSE(nk::detail::block_touches(bounds, 0, middle_first, middle_end));
-  BlockBounds without = bounds;
-  without.buckets.clear();
-  EXPECT_TRUE(nk::detail::block_touches(without, 0, middle_first, middle_end)) << "by its bounds alone it would";
+  EXPECT_TRUE(bounds.max_vertex[0] >= middle_first && bounds.min_vertex[0] < middle_end)
+      << "by its bounds alone it would touch the range";
   EXPECT_TRUE(nk::detail::block_touches(bounds, 0, 0, 10));
   EXPECT_TRUE(nk::detail::block_touches(bounds, 0, n - 1, n));
   EXPECT_TRUE(nk::detail::block_touches(bounds, 1, middle_first, middle_end));
